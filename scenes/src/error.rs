@@ -1,0 +1,55 @@
+//! The one error type of this crate.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong while reading a scene.
+///
+/// Every variant that refers to scene text carries the file name (or the
+/// embedded scene's name), the 1-based line and column, and what is wrong.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SceneError {
+    /// The scene file could not be read.
+    #[error("cannot read scene file {path}: {source}")]
+    Io {
+        /// The file that was asked for.
+        path: PathBuf,
+        /// What the operating system said.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The text is not valid TOML or does not fit the scene format
+    /// (unknown key, wrong type, missing field).
+    #[error("{file}:{line}:{column}: {message}")]
+    Syntax {
+        /// File name or embedded scene name.
+        file: String,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// What the parser said.
+        message: String,
+    },
+    /// The scene parses but describes something impossible
+    /// (zero-length wall, negative size, NaN, robot inside an obstacle…).
+    #[error("{file}:{line}:{column}: {message}")]
+    Invalid {
+        /// File name or embedded scene name.
+        file: String,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// No embedded scene has this name and no such file exists.
+    #[error("unknown scene {name:?}: not a file, and not one of the shipped scenes ({known})")]
+    Unknown {
+        /// The name that was asked for.
+        name: String,
+        /// The shipped scene names, comma separated.
+        known: String,
+    },
+}

@@ -1,0 +1,104 @@
+//! Scenes for simx: a documented TOML format, its loader, the shipped scenes
+//! and a ground-truth rasteriser.
+//!
+//! This crate is data only: no physics, no networking. The server builds its
+//! world from a [`Scene`]; the explorer scores its map against a
+//! [`GroundTruth`].
+//!
+//! # The format
+//!
+//! All lengths are metres, angles radians unless the key says `_deg`.
+//!
+//! ```toml
+//! name = "my_room"              # optional; defaults to the file name
+//! description = "free text"     # optional
+//!
+//! [world]
+//! min = [-8.0, -8.0]            # world bounds: robots must stay inside
+//! max = [8.0, 8.0]
+//! time_step = 0.05              # seconds, default 0.05 (V-REP's default)
+//! seed = 1                      # seed of the world RNG (laser noise), default 0
+//!
+//! [laser]                       # optional, these are the defaults
+//! beams = 684                   # even: split over the two fastHokuyo sensors
+//! field_of_view_deg = 240.0
+//! range = 5.0
+//! noise = false                 # URG-04LX noise: ±30 mm to 1 m, 3 % beyond
+//!
+//! [[wall]]                      # a polyline of thick segments
+//! name = "Wall1"                # optional; object name for get_object_handle
+//! points = [[-4.0, -4.0], [4.0, -4.0], [4.0, 4.0]]
+//! thickness = 0.1               # default 0.1
+//!
+//! [[box]]
+//! center = [1.0, 2.0]
+//! size = [0.8, 0.4]             # side lengths along the box's own axes
+//! yaw = 0.3                     # default 0
+//!
+//! [[cylinder]]                  # baskets, tables
+//! center = [-2.0, 1.0]
+//! radius = 0.3
+//!
+//! [[robot]]
+//! model = "youbot"
+//! name = "youBot"               # copies: "youBot#0", "youBot#1", …
+//! pose = [0.0, 0.0, 0.0]        # x, y, yaw of youBot_center
+//! ```
+//!
+//! Unknown keys, wrong types, zero-length wall segments, non-positive sizes,
+//! non-finite numbers, robots outside the bounds or inside an obstacle or
+//! another robot are errors that name the file, line and column.
+
+pub mod error;
+pub mod load;
+pub mod model;
+pub mod raster;
+pub mod shapes;
+
+pub use error::SceneError;
+pub use load::{load_scene_file, parse_scene};
+pub use model::{Bounds, LaserConfig, Obstacle, ObstacleKind, Pose2, RobotModel, RobotSpec, Scene};
+pub use raster::{GridSpec, GroundTruth};
+pub use shapes::{Shape, Vec2};
+
+/// The shipped scenes: (name, TOML text). The first is the default.
+pub const BUILTIN_SCENES: &[(&str, &str)] = &[
+    ("thesis_room", include_str!("../data/thesis_room.toml")),
+    ("trs_house", include_str!("../data/trs_house.toml")),
+    ("empty_room", include_str!("../data/empty_room.toml")),
+    ("maze", include_str!("../data/maze.toml")),
+    ("multi_robot", include_str!("../data/multi_robot.toml")),
+];
+
+/// Name of the default scene.
+pub const DEFAULT_SCENE: &str = "thesis_room";
+
+/// A shipped scene by name.
+pub fn builtin(name: &str) -> Result<Scene, SceneError> {
+    match BUILTIN_SCENES.iter().find(|(n, _)| *n == name) {
+        Some((n, text)) => parse_scene(text, &format!("{n}.toml")),
+        None => Err(SceneError::Unknown {
+            name: name.to_string(),
+            known: builtin_names(),
+        }),
+    }
+}
+
+fn builtin_names() -> String {
+    BUILTIN_SCENES.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+}
+
+/// A shipped scene by name, or else a scene file by path.
+pub fn load(name_or_path: &str) -> Result<Scene, SceneError> {
+    if BUILTIN_SCENES.iter().any(|(n, _)| *n == name_or_path) {
+        return builtin(name_or_path);
+    }
+    let path = std::path::Path::new(name_or_path);
+    if path.exists() {
+        return load_scene_file(path);
+    }
+    Err(SceneError::Unknown {
+        name: name_or_path.to_string(),
+        known: builtin_names(),
+    })
+}

@@ -1,0 +1,354 @@
+//! Reading scene TOML: parsing with spans, then validation with line and column.
+
+use std::ops::Range;
+use std::path::Path;
+
+use serde::Deserialize;
+use toml::Spanned;
+
+use crate::error::SceneError;
+use crate::model::{
+    Bounds, LaserConfig, Obstacle, ObstacleKind, Pose2, RobotModel, RobotSpec, Scene,
+};
+use crate::shapes::Shape;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawScene {
+    name: Option<String>,
+    #[serde(default)]
+    description: String,
+    world: Spanned<RawWorld>,
+    laser: Option<Spanned<RawLaser>>,
+    #[serde(default, rename = "wall")]
+    walls: Vec<Spanned<RawWall>>,
+    #[serde(default, rename = "box")]
+    boxes: Vec<Spanned<RawBox>>,
+    #[serde(default, rename = "cylinder")]
+    cylinders: Vec<Spanned<RawCylinder>>,
+    #[serde(default, rename = "robot")]
+    robots: Vec<Spanned<RawRobot>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawWorld {
+    min: [f64; 2],
+    max: [f64; 2],
+    time_step: Option<f64>,
+    seed: Option<u64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLaser {
+    beams: Option<u32>,
+    field_of_view_deg: Option<f64>,
+    range: Option<f64>,
+    noise: Option<bool>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawWall {
+    name: Option<String>,
+    points: Vec<[f64; 2]>,
+    thickness: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawBox {
+    name: Option<String>,
+    center: [f64; 2],
+    size: [f64; 2],
+    #[serde(default)]
+    yaw: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCylinder {
+    name: Option<String>,
+    center: [f64; 2],
+    radius: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawRobot {
+    model: String,
+    name: String,
+    /// x (m), y (m), yaw (rad).
+    pose: [f64; 3],
+}
+
+/// Default wall thickness, metres (the TRS house walls).
+pub const DEFAULT_WALL_THICKNESS: f64 = 0.1;
+/// Default time step, seconds (V-REP's default).
+pub const DEFAULT_TIME_STEP: f64 = 0.05;
+
+struct Ctx<'a> {
+    file: &'a str,
+    text: &'a str,
+}
+
+impl Ctx<'_> {
+    fn err(&self, span: Range<usize>, message: impl Into<String>) -> SceneError {
+        let (line, column) = line_col(self.text, span.start);
+        SceneError::Invalid {
+            file: self.file.to_string(),
+            line,
+            column,
+            message: message.into(),
+        }
+    }
+
+    fn finite(&self, span: &Range<usize>, what: &str, values: &[f64]) -> Result<(), SceneError> {
+        if values.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(self.err(span.clone(), format!("{what} must be a finite number (got {values:?})")))
+        }
+    }
+}
+
+/// 1-based line and column of byte `offset` in `text`.
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let offset = offset.min(text.len());
+    let before = &text[..offset];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}
+
+/// Parse and validate scene text. `file` names the source in error messages.
+pub fn parse_scene(text: &str, file: &str) -> Result<Scene, SceneError> {
+    let raw: RawScene = toml::from_str(text).map_err(|e| {
+        let (line, column) = e.span().map_or((1, 1), |s| line_col(text, s.start));
+        SceneError::Syntax {
+            file: file.to_string(),
+            line,
+            column,
+            message: e.message().trim().to_string(),
+        }
+    })?;
+    let ctx = Ctx { file, text };
+
+    let world_span = raw.world.span();
+    let world = raw.world.into_inner();
+    ctx.finite(&world_span, "world.min", &world.min)?;
+    ctx.finite(&world_span, "world.max", &world.max)?;
+    if world.max[0] <= world.min[0] || world.max[1] <= world.min[1] {
+        return Err(ctx.err(world_span, "world.max must be greater than world.min on both axes"));
+    }
+    let bounds = Bounds {
+        min: world.min,
+        max: world.max,
+    };
+    let time_step = world.time_step.unwrap_or(DEFAULT_TIME_STEP);
+    if !(time_step.is_finite() && time_step > 0.0 && time_step <= 1.0) {
+        return Err(ctx.err(
+            world_span,
+            format!("world.time_step must be in (0, 1] seconds (got {time_step})"),
+        ));
+    }
+
+    let mut laser = LaserConfig::default();
+    if let Some(l) = raw.laser {
+        let span = l.span();
+        let l = l.into_inner();
+        if let Some(b) = l.beams {
+            if b < 2 || b % 2 != 0 || b > 100_000 {
+                return Err(ctx.err(
+                    span,
+                    format!("laser.beams must be an even number from 2 to 100000 (got {b})"),
+                ));
+            }
+            laser.beams = b;
+        }
+        if let Some(f) = l.field_of_view_deg {
+            if !(f.is_finite() && f > 0.0 && f < 360.0) {
+                return Err(ctx.err(
+                    span,
+                    format!("laser.field_of_view_deg must be in (0, 360) (got {f})"),
+                ));
+            }
+            laser.field_of_view = f.to_radians();
+        }
+        if let Some(r) = l.range {
+            if !(r.is_finite() && r > 0.04 && r <= 1000.0) {
+                return Err(ctx.err(
+                    span,
+                    format!("laser.range must be in (0.04, 1000] metres (got {r})"),
+                ));
+            }
+            laser.range = r;
+        }
+        laser.noise = l.noise.unwrap_or(false);
+    }
+
+    let mut obstacles = Vec::new();
+    for (i, w) in raw.walls.into_iter().enumerate() {
+        let span = w.span();
+        let w = w.into_inner();
+        let thickness = w.thickness.unwrap_or(DEFAULT_WALL_THICKNESS);
+        ctx.finite(&span, "wall thickness", &[thickness])?;
+        if thickness <= 0.0 {
+            return Err(ctx.err(span, format!("wall thickness must be positive (got {thickness})")));
+        }
+        if w.points.len() < 2 {
+            return Err(ctx.err(span, "a wall needs at least two points"));
+        }
+        let mut shapes = Vec::new();
+        for (k, pair) in w.points.windows(2).enumerate() {
+            ctx.finite(&span, "wall point", &[pair[0][0], pair[0][1], pair[1][0], pair[1][1]])?;
+            let shape = Shape::thick_segment(pair[0], pair[1], thickness).ok_or_else(|| {
+                ctx.err(
+                    span.clone(),
+                    format!("wall segment {} has zero length (points {} and {} coincide)", k + 1, k + 1, k + 2),
+                )
+            })?;
+            shapes.push(shape);
+        }
+        obstacles.push(Obstacle {
+            name: w.name.unwrap_or_else(|| format!("Wall{}", i + 1)),
+            kind: ObstacleKind::Wall,
+            shapes,
+        });
+    }
+    for (i, b) in raw.boxes.into_iter().enumerate() {
+        let span = b.span();
+        let b = b.into_inner();
+        ctx.finite(&span, "box center", &b.center)?;
+        ctx.finite(&span, "box size", &b.size)?;
+        ctx.finite(&span, "box yaw", &[b.yaw])?;
+        if b.size[0] <= 0.0 || b.size[1] <= 0.0 {
+            return Err(ctx.err(span, format!("box size must be positive (got {:?})", b.size)));
+        }
+        obstacles.push(Obstacle {
+            name: b.name.unwrap_or_else(|| format!("Cuboid{}", i + 1)),
+            kind: ObstacleKind::Box,
+            shapes: vec![Shape::Rect {
+                center: b.center,
+                half_extents: [b.size[0] / 2.0, b.size[1] / 2.0],
+                yaw: b.yaw,
+            }],
+        });
+    }
+    for (i, c) in raw.cylinders.into_iter().enumerate() {
+        let span = c.span();
+        let c = c.into_inner();
+        ctx.finite(&span, "cylinder center", &c.center)?;
+        ctx.finite(&span, "cylinder radius", &[c.radius])?;
+        if c.radius <= 0.0 {
+            return Err(ctx.err(span, format!("cylinder radius must be positive (got {})", c.radius)));
+        }
+        obstacles.push(Obstacle {
+            name: c.name.unwrap_or_else(|| format!("Cylinder{}", i + 1)),
+            kind: ObstacleKind::Cylinder,
+            shapes: vec![Shape::Circle {
+                center: c.center,
+                radius: c.radius,
+            }],
+        });
+    }
+
+    let mut robots: Vec<RobotSpec> = Vec::new();
+    for r in raw.robots {
+        let span = r.span();
+        let r = r.into_inner();
+        let model = match r.model.as_str() {
+            "youbot" => RobotModel::YouBot,
+            other => {
+                return Err(ctx.err(span, format!("unknown robot model {other:?} (known: \"youbot\")")))
+            }
+        };
+        ctx.finite(&span, "robot pose", &r.pose)?;
+        if r.name.is_empty() || r.name.chars().any(|c| c.is_whitespace()) {
+            return Err(ctx.err(span, format!("robot name {:?} must be non-empty, without spaces", r.name)));
+        }
+        if robots.iter().any(|o| o.name == r.name) {
+            return Err(ctx.err(span, format!("two robots are named {:?}", r.name)));
+        }
+        let start = Pose2 {
+            x: r.pose[0],
+            y: r.pose[1],
+            yaw: r.pose[2],
+        };
+        let footprint = model.footprint_at(start);
+        let (lo, hi) = footprint.aabb();
+        if !bounds.contains(lo) || !bounds.contains(hi) {
+            return Err(ctx.err(
+                span,
+                format!("robot {:?} at ({}, {}) is not inside the world bounds", r.name, start.x, start.y),
+            ));
+        }
+        if let Some(o) = obstacles.iter().find(|o| o.shapes.iter().any(|s| shapes_overlap(s, &footprint))) {
+            return Err(ctx.err(
+                span,
+                format!("robot {:?} starts inside obstacle {:?}", r.name, o.name),
+            ));
+        }
+        if let Some(o) = robots.iter().find(|o| shapes_overlap(&o.model.footprint_at(o.start), &footprint)) {
+            return Err(ctx.err(span, format!("robot {:?} overlaps robot {:?}", r.name, o.name)));
+        }
+        robots.push(RobotSpec {
+            model,
+            name: r.name,
+            start,
+        });
+    }
+
+    Ok(Scene {
+        name: raw.name.unwrap_or_else(|| file.trim_end_matches(".toml").to_string()),
+        description: raw.description,
+        bounds,
+        time_step,
+        seed: world.seed.unwrap_or(0),
+        laser,
+        obstacles,
+        robots,
+        source: text.to_string(),
+    })
+}
+
+/// Conservative overlap test between a footprint rectangle and a primitive,
+/// sampling the footprint's boundary and centre (good to a few millimetres,
+/// enough for start-pose validation).
+fn shapes_overlap(a: &Shape, footprint: &Shape) -> bool {
+    let Shape::Rect {
+        center,
+        half_extents,
+        yaw,
+    } = *footprint
+    else {
+        return false;
+    };
+    let (s, c) = yaw.sin_cos();
+    const N: usize = 24;
+    for i in 0..=N {
+        for j in 0..=N {
+            let u = -1.0 + 2.0 * i as f64 / N as f64;
+            let v = -1.0 + 2.0 * j as f64 / N as f64;
+            let lx = u * half_extents[0];
+            let ly = v * half_extents[1];
+            let p = [center[0] + c * lx - s * ly, center[1] + s * lx + c * ly];
+            if a.contains(p) {
+                return true;
+            }
+        }
+    }
+    // A thin obstacle could pass between samples: also test its centre.
+    let local = crate::shapes::to_local(a.center(), center, yaw);
+    local[0].abs() <= half_extents[0] && local[1].abs() <= half_extents[1]
+}
+
+/// Read and validate a scene file.
+pub fn load_scene_file(path: &Path) -> Result<Scene, SceneError> {
+    let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse_scene(&text, &path.display().to_string())
+}

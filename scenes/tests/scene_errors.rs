@@ -1,0 +1,104 @@
+//! Every shipped scene loads, and every kind of bad scene gets a precise error.
+
+use simx_scenes::{builtin, parse_scene, GridSpec, GroundTruth, SceneError, BUILTIN_SCENES};
+
+const HEADER: &str = "[world]\nmin = [-5.0, -5.0]\nmax = [5.0, 5.0]\n";
+
+fn error_of(body: &str) -> (usize, usize, String) {
+    let text = format!("{HEADER}{body}");
+    match parse_scene(&text, "bad.toml") {
+        Err(SceneError::Syntax { file, line, column, message })
+        | Err(SceneError::Invalid { file, line, column, message }) => {
+            assert_eq!(file, "bad.toml");
+            (line, column, message)
+        }
+        other => panic!("expected a located error, got {other:?}"),
+    }
+}
+
+#[test]
+fn shipped_scenes_load() {
+    for (name, _) in BUILTIN_SCENES {
+        let scene = builtin(name).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(&scene.name, name);
+        assert!(!scene.robots.is_empty(), "{name} has a robot");
+    }
+    let multi = builtin("multi_robot").unwrap();
+    let names: Vec<_> = multi.robots.iter().map(|r| r.name.as_str()).collect();
+    assert_eq!(names, ["youBot", "youBot#0", "youBot#1"]);
+    let house = builtin("trs_house").unwrap();
+    assert_eq!(house.robots[0].start.x, -2.0);
+    assert_eq!(house.robots[0].start.y, -5.25);
+}
+
+#[test]
+fn unknown_key_is_located() {
+    let (line, _, msg) = error_of("[[box]]\ncenter = [1.0, 1.0]\nsize = [1.0, 1.0]\ncolour = \"red\"\n");
+    assert_eq!(line, 7, "{msg}");
+    assert!(msg.contains("colour"), "{msg}");
+}
+
+#[test]
+fn zero_length_wall_is_located() {
+    let (line, column, msg) = error_of("\n[[wall]]\npoints = [[1.0, 1.0], [1.0, 1.0]]\n");
+    assert!(msg.contains("zero length"), "{msg}");
+    assert!(line >= 5 && line <= 6, "line {line}: {msg}");
+    assert!(column >= 1);
+}
+
+#[test]
+fn negative_sizes_and_nan_are_rejected() {
+    let (_, _, msg) = error_of("[[box]]\ncenter = [1.0, 1.0]\nsize = [-1.0, 1.0]\n");
+    assert!(msg.contains("size must be positive"), "{msg}");
+    let (_, _, msg) = error_of("[[cylinder]]\ncenter = [1.0, 1.0]\nradius = 0.0\n");
+    assert!(msg.contains("radius must be positive"), "{msg}");
+    let (_, _, msg) = error_of("[[cylinder]]\ncenter = [nan, 1.0]\nradius = 0.5\n");
+    assert!(msg.contains("finite"), "{msg}");
+    let (_, _, msg) = error_of("[[wall]]\npoints = [[0.0, 0.0], [1.0, 0.0]]\nthickness = -0.1\n");
+    assert!(msg.contains("thickness must be positive"), "{msg}");
+}
+
+#[test]
+fn robots_inside_obstacles_or_outside_bounds_are_rejected() {
+    let (line, _, msg) = error_of(
+        "[[cylinder]]\ncenter = [1.0, 1.0]\nradius = 0.5\n\n[[robot]]\nmodel = \"youbot\"\nname = \"youBot\"\npose = [1.2, 1.0, 0.0]\n",
+    );
+    assert!(msg.contains("inside obstacle"), "{msg}");
+    assert!(line >= 8, "{line}");
+    let (_, _, msg) = error_of("[[robot]]\nmodel = \"youbot\"\nname = \"youBot\"\npose = [4.9, 0.0, 0.0]\n");
+    assert!(msg.contains("not inside the world bounds"), "{msg}");
+    let (_, _, msg) = error_of("[[robot]]\nmodel = \"tank\"\nname = \"t\"\npose = [0.0, 0.0, 0.0]\n");
+    assert!(msg.contains("unknown robot model"), "{msg}");
+    let (_, _, msg) = error_of(
+        "[[robot]]\nmodel = \"youbot\"\nname = \"a\"\npose = [0.0, 0.0, 0.0]\n[[robot]]\nmodel = \"youbot\"\nname = \"b\"\npose = [0.1, 0.0, 0.0]\n",
+    );
+    assert!(msg.contains("overlaps robot"), "{msg}");
+}
+
+#[test]
+fn syntax_errors_and_bad_bounds() {
+    let err = parse_scene("[world\nmin = 1", "x.toml").unwrap_err();
+    assert!(matches!(err, SceneError::Syntax { line: 1, .. }), "{err}");
+    let err = parse_scene("[world]\nmin = [1.0, 1.0]\nmax = [0.0, 2.0]\n", "x.toml").unwrap_err();
+    assert!(err.to_string().contains("greater than"), "{err}");
+    let err = simx_scenes::load("no_such_scene").unwrap_err();
+    assert!(err.to_string().contains("thesis_room"), "{err}");
+}
+
+#[test]
+fn ground_truth_of_empty_room() {
+    let scene = builtin("empty_room").unwrap();
+    let gt = GroundTruth::rasterise(&scene, GridSpec::thesis());
+    let spec = gt.spec;
+    // The wall centred on x = 4 spans x in [3.95, 4.05]: cells (3.9, 4.0] and (4.0, 4.1] are occupied.
+    let (c, r) = spec.cell_of([3.95, 0.5]).unwrap();
+    assert!(gt.occupied[spec.index(c, r)]);
+    let (c, r) = spec.cell_of([3.85, 0.5]).unwrap();
+    assert!(!gt.occupied[spec.index(c, r)]);
+    let reach = gt.reachable_free([0.0, 0.0]);
+    let n = reach.iter().filter(|v| **v).count();
+    // Inside faces at ±3.95: free cells cover (-3.9, 3.9] on each axis = 78 x 78.
+    assert_eq!(n, 78 * 78);
+    let conf = gt.reachable_for_footprint([0.0, 0.0], 0.35);
+    assert!(conf.iter().filter(|v| **v).count() < n);
+}
