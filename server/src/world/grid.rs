@@ -1,0 +1,130 @@
+//! A uniform grid over axis-aligned boxes, for "what is near here" queries.
+
+use simx_scenes::Vec2;
+
+/// Items (by index) bucketed into square cells by their bounding boxes.
+#[derive(Debug, Clone)]
+pub struct SpatialGrid {
+    origin: Vec2,
+    cell: f64,
+    cols: usize,
+    rows: usize,
+    /// Start offsets into `items` per cell (CSR layout), `cols·rows + 1` long.
+    starts: Vec<u32>,
+    items: Vec<u32>,
+    len: usize,
+}
+
+impl SpatialGrid {
+    /// Bucket the boxes `(min, max)`, metres; item `i` is `boxes[i]`.
+    pub fn new(boxes: &[(Vec2, Vec2)]) -> SpatialGrid {
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for (a, b) in boxes {
+            lo = [lo[0].min(a[0]), lo[1].min(a[1])];
+            hi = [hi[0].max(b[0]), hi[1].max(b[1])];
+        }
+        if boxes.is_empty() {
+            lo = [0.0, 0.0];
+            hi = [1.0, 1.0];
+        }
+        let area = ((hi[0] - lo[0]) * (hi[1] - lo[1])).max(1.0);
+        // About two items per cell, within sane limits.
+        let cell = (2.0 * area / boxes.len().max(1) as f64).sqrt().clamp(0.5, 8.0);
+        let cols = (((hi[0] - lo[0]) / cell).ceil() as usize).max(1);
+        let rows = (((hi[1] - lo[1]) / cell).ceil() as usize).max(1);
+        let mut grid = SpatialGrid {
+            origin: lo,
+            cell,
+            cols,
+            rows,
+            starts: Vec::new(),
+            items: Vec::new(),
+            len: boxes.len(),
+        };
+        let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); cols * rows];
+        for (i, (a, b)) in boxes.iter().enumerate() {
+            let (c0, r0, c1, r1) = grid.cell_range(*a, *b);
+            for r in r0..=r1 {
+                for c in c0..=c1 {
+                    buckets[r * cols + c].push(i as u32);
+                }
+            }
+        }
+        grid.starts.reserve(cols * rows + 1);
+        for b in &buckets {
+            grid.starts.push(grid.items.len() as u32);
+            grid.items.extend_from_slice(b);
+        }
+        grid.starts.push(grid.items.len() as u32);
+        grid
+    }
+
+    /// Number of items.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// True if there are no items.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    fn cell_range(&self, lo: Vec2, hi: Vec2) -> (usize, usize, usize, usize) {
+        let f = |v: f64, o: f64, n: usize| ((v - o) / self.cell).floor().clamp(0.0, (n - 1) as f64) as usize;
+        (
+            f(lo[0], self.origin[0], self.cols),
+            f(lo[1], self.origin[1], self.rows),
+            f(hi[0], self.origin[0], self.cols),
+            f(hi[1], self.origin[1], self.rows),
+        )
+    }
+
+    /// Call `visit` with every item whose cells overlap the box `lo`–`hi`.
+    /// An item spanning several cells is visited once per cell: use a
+    /// [`Dedup`] to see each once.
+    pub fn query(&self, lo: Vec2, hi: Vec2, mut visit: impl FnMut(u32)) {
+        let (c0, r0, c1, r1) = self.cell_range(lo, hi);
+        for r in r0..=r1 {
+            for c in c0..=c1 {
+                let k = r * self.cols + c;
+                for &i in &self.items[self.starts[k] as usize..self.starts[k + 1] as usize] {
+                    visit(i);
+                }
+            }
+        }
+    }
+}
+
+/// Generation stamps that tell whether an item was already seen in this query.
+#[derive(Debug, Default, Clone)]
+pub struct Dedup {
+    stamps: Vec<u32>,
+    stamp: u32,
+}
+
+impl Dedup {
+    /// Start a new query over `len` items.
+    pub fn begin(&mut self, len: usize) {
+        if self.stamps.len() != len {
+            self.stamps = vec![0; len];
+            self.stamp = 0;
+        }
+        self.stamp = self.stamp.wrapping_add(1);
+        if self.stamp == 0 {
+            self.stamps.iter_mut().for_each(|v| *v = 0);
+            self.stamp = 1;
+        }
+    }
+
+    /// True the first time `i` is seen since [`Dedup::begin`].
+    #[inline]
+    pub fn first(&mut self, i: u32) -> bool {
+        let s = &mut self.stamps[i as usize];
+        if *s == self.stamp {
+            false
+        } else {
+            *s = self.stamp;
+            true
+        }
+    }
+}

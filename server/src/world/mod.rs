@@ -1,0 +1,636 @@
+//! The pure, deterministic world: static geometry, youBots and their Hokuyos.
+//!
+//! No networking, no clock, no protocol types. [`World::step`] advances
+//! exactly one fixed time step through the stages wheels → twist → collision
+//! → integrate → time → sensors. The same scene, seed and inputs give
+//! bit-identical states, which [`World::digest`] makes checkable.
+
+pub mod frames;
+pub mod grid;
+pub mod objects;
+pub mod raycast;
+pub mod youbot;
+
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+use parry2d_f64::na::{Isometry2, Vector2};
+use parry2d_f64::shape::{Ball, Cuboid, Shape as ParryShape};
+use rand_chacha::rand_core::{RngCore, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use simx_scenes::{Pose2, RobotModel, Scene, Shape, Vec2};
+
+use crate::error::{Error, Result};
+use frames::{planar_frame, Frame};
+use grid::{Dedup, SpatialGrid};
+use objects::{object_table, Object, ObjectKind, PartRole, ARM_REST, CENTER_HEIGHT, HOKUYO_ORIGIN};
+use raycast::{rect_corners, BeamFan, CastScratch, Primitive, RayCaster};
+use youbot::{approach, twist_from_wheels, BodyTwist, WheelSpeeds, MAX_WHEEL_ACCELERATION};
+
+/// The integer signal that switches the Hokuyo: 0 off, 1 one scan, 2 continuous.
+pub const HOKUYO_SIGNAL: &str = "handle_xy_sensor";
+
+/// One robot's dynamic state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Robot {
+    /// Model.
+    pub model: RobotModel,
+    /// Pose of `youBot_center` in the world.
+    pub pose: Pose2,
+    /// Target joint speeds of the wheels (fl, rl, rr, fr), rad/s.
+    pub wheel_targets: WheelSpeeds,
+    /// Actual joint speeds of the wheels, rad/s.
+    pub wheel_speeds: WheelSpeeds,
+    /// Wheel joint angles, wrapped to (−π, π], radians (the encoders).
+    pub wheel_angles: WheelSpeeds,
+    /// Target velocities sent to the arm joints, rad/s (stored; the arm holds its pose).
+    pub arm_targets: [f64; 5],
+    /// Body twist applied in the last step.
+    pub twist: BodyTwist,
+    /// Number of contacts: steps where motion was blocked after a free step.
+    pub collisions: u64,
+    /// Whether the last step's motion was blocked.
+    pub in_contact: bool,
+    /// The latest scan, if the Hokuyo has been handled.
+    pub scan: Option<Scan>,
+}
+
+/// One Hokuyo scan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scan {
+    /// Step after which it was taken.
+    pub step: u64,
+    /// World position of the sensor origin, metres.
+    pub origin: Vec2,
+    /// Robot yaw when taken, radians.
+    pub yaw: f64,
+    /// Distance from the sensor origin per beam, metres; the maximum range where nothing was hit.
+    pub ranges: Vec<f64>,
+}
+
+/// The three signal namespaces, as in V-REP.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Signals {
+    /// Integer signals.
+    pub ints: BTreeMap<String, i32>,
+    /// Float signals.
+    pub floats: BTreeMap<String, f64>,
+    /// String signals (raw bytes).
+    pub strings: BTreeMap<String, Vec<u8>>,
+}
+
+/// The simulated world.
+#[derive(Debug, Clone)]
+pub struct World {
+    scene: Arc<Scene>,
+    seed: u64,
+    objects: Vec<Object>,
+    names: BTreeMap<String, usize>,
+    caster: RayCaster,
+    statics: Vec<Shape>,
+    static_grid: SpatialGrid,
+    fan: BeamFan,
+    robots: Vec<Robot>,
+    steps: u64,
+    rng: ChaCha8Rng,
+    /// Signals set by clients.
+    pub signals: Signals,
+    scratch: Scratch,
+}
+
+#[derive(Debug, Clone, Default)]
+struct Scratch {
+    cast: CastScratch,
+    dynamic: Vec<Primitive>,
+    dedup: Dedup,
+    near: Vec<u32>,
+}
+
+impl World {
+    /// A fresh world for `scene`, with its random number generator seeded by `seed`.
+    pub fn new(scene: Arc<Scene>, seed: u64) -> World {
+        let objects = object_table(&scene);
+        let mut names = BTreeMap::new();
+        for (i, o) in objects.iter().enumerate() {
+            names.entry(o.name.clone()).or_insert(i);
+        }
+        let statics: Vec<Shape> = scene.shapes().copied().collect();
+        let boxes: Vec<_> = statics.iter().map(Shape::aabb).collect();
+        let robots = scene
+            .robots
+            .iter()
+            .map(|r| Robot {
+                model: r.model,
+                pose: r.start,
+                wheel_targets: [0.0; 4],
+                wheel_speeds: [0.0; 4],
+                wheel_angles: [0.0; 4],
+                arm_targets: [0.0; 5],
+                twist: BodyTwist::default(),
+                collisions: 0,
+                in_contact: false,
+                scan: None,
+            })
+            .collect();
+        let laser = scene.laser;
+        World {
+            caster: RayCaster::new(&statics),
+            static_grid: SpatialGrid::new(&boxes),
+            statics,
+            fan: BeamFan::new(laser.beams as usize, laser.field_of_view, laser.range),
+            objects,
+            names,
+            robots,
+            steps: 0,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            seed,
+            signals: Signals::default(),
+            scratch: Scratch::default(),
+            scene,
+        }
+    }
+
+    /// The scene this world was built from.
+    pub fn scene(&self) -> &Arc<Scene> {
+        &self.scene
+    }
+
+    /// The seed the world was created with.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// Fixed time step, seconds.
+    pub fn time_step(&self) -> f64 {
+        self.scene.time_step
+    }
+
+    /// Number of steps taken since creation.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Simulation time, seconds (steps × time step).
+    pub fn time(&self) -> f64 {
+        self.steps as f64 * self.scene.time_step
+    }
+
+    /// The robots, in scene order.
+    pub fn robots(&self) -> &[Robot] {
+        &self.robots
+    }
+
+    /// The beam layout of every robot's Hokuyo.
+    pub fn beam_fan(&self) -> &BeamFan {
+        &self.fan
+    }
+
+    /// All named objects; a handle is an index into this list.
+    pub fn objects(&self) -> &[Object] {
+        &self.objects
+    }
+
+    /// The handle of the object with this V-REP name. Accepts a leading path
+    /// separator (`/youBot`) as newer CoppeliaSim clients send.
+    pub fn handle_of(&self, name: &str) -> Result<i32> {
+        let plain = name.rsplit('/').next().unwrap_or(name);
+        self.names
+            .get(plain)
+            .map(|i| *i as i32)
+            .ok_or_else(|| Error::UnknownName(name.to_string()))
+    }
+
+    /// The object behind `handle`.
+    pub fn object(&self, handle: i32) -> Result<&Object> {
+        usize::try_from(handle)
+            .ok()
+            .and_then(|i| self.objects.get(i))
+            .ok_or(Error::UnknownHandle(handle))
+    }
+
+    /// The robot index a handle belongs to, if it is a robot part.
+    pub fn robot_of(&self, handle: i32) -> Result<Option<usize>> {
+        Ok(match self.object(handle)?.kind {
+            ObjectKind::RobotPart { robot, .. } => Some(robot),
+            _ => None,
+        })
+    }
+
+    /// World frame of an object.
+    pub fn frame_of(&self, handle: i32) -> Result<Frame> {
+        Ok(match self.object(handle)?.kind {
+            ObjectKind::RobotPart { robot, local, .. } => {
+                let p = self.robots[robot].pose;
+                planar_frame(p.x, p.y, CENTER_HEIGHT, p.yaw) * local
+            }
+            ObjectKind::Obstacle { frame, .. } => frame,
+            ObjectKind::Dummy => Frame::identity(),
+        })
+    }
+
+    /// Frame of `handle` relative to `relative_to` (−1 = the world).
+    pub fn relative_frame(&self, handle: i32, relative_to: i32) -> Result<Frame> {
+        let f = self.frame_of(handle)?;
+        if relative_to == -1 {
+            return Ok(f);
+        }
+        Ok(self.frame_of(relative_to)?.inverse() * f)
+    }
+
+    fn joint(&self, handle: i32) -> Result<(usize, PartRole)> {
+        let o = self.object(handle)?;
+        match o.kind {
+            ObjectKind::RobotPart {
+                robot,
+                role: role @ (PartRole::Wheel(_) | PartRole::Arm(_) | PartRole::HokuyoJoint(_)),
+                ..
+            } => Ok((robot, role)),
+            _ => Err(Error::WrongKind {
+                handle,
+                name: o.name.clone(),
+                expected: "a joint",
+            }),
+        }
+    }
+
+    /// Set a joint's target velocity, rad/s. Wheels follow it within the
+    /// acceleration limit; the arm and the Hokuyo joints store it and hold their pose.
+    pub fn set_joint_target_velocity(&mut self, handle: i32, velocity: f64) -> Result<()> {
+        if !velocity.is_finite() {
+            return Err(Error::NotFinite {
+                what: "joint target velocity",
+                value: velocity,
+            });
+        }
+        let (robot, role) = self.joint(handle)?;
+        let r = &mut self.robots[robot];
+        match role {
+            PartRole::Wheel(k) => r.wheel_targets[k] = velocity,
+            PartRole::Arm(k) => r.arm_targets[k] = velocity,
+            _ => {}
+        }
+        Ok(())
+    }
+
+    /// A joint's position, radians (wheels wrap to (−π, π]).
+    pub fn joint_position(&self, handle: i32) -> Result<f64> {
+        let (robot, role) = self.joint(handle)?;
+        Ok(match role {
+            PartRole::Wheel(k) => self.robots[robot].wheel_angles[k],
+            PartRole::Arm(k) => ARM_REST[k],
+            PartRole::HokuyoJoint(k) => self.fan_half_angle() * if k == 0 { -1.0 } else { 1.0 },
+            _ => unreachable!("joint() only returns joints"),
+        })
+    }
+
+    fn fan_half_angle(&self) -> f64 {
+        self.scene.laser.field_of_view / 4.0
+    }
+
+    /// The robot and sensor index (0 or 1) of a Hokuyo vision sensor handle.
+    pub fn hokuyo_sensor(&self, handle: i32) -> Result<(usize, usize)> {
+        let o = self.object(handle)?;
+        match o.kind {
+            ObjectKind::RobotPart {
+                robot,
+                role: PartRole::Hokuyo(k),
+                ..
+            } => Ok((robot, k)),
+            _ => Err(Error::WrongKind {
+                handle,
+                name: o.name.clone(),
+                expected: "a vision sensor",
+            }),
+        }
+    }
+
+    /// Points of one sensor's half of the latest scan of `robot`, in that
+    /// sensor's frame: `(x, y, z, distance)` per sample, as the fastHokuyo
+    /// filter gives them (youbot-hokuyo.md §5.3). A miss lies on the range circle.
+    pub fn sensor_points(&self, robot: usize, sensor: usize) -> Result<Vec<[f64; 4]>> {
+        let scan = self.robots[robot]
+            .scan
+            .as_ref()
+            .ok_or_else(|| Error::NoSensorData(self.scene.robots[robot].name.clone()))?;
+        let m = self.fan.per_sensor();
+        Ok((sensor * m..(sensor + 1) * m)
+            .map(|i| {
+                let d = scan.ranges[i];
+                let (s, c) = self.fan.delta(i).sin_cos();
+                [d * s, 0.0, d * c, d]
+            })
+            .collect())
+    }
+
+    /// Beam end points of the latest scan of `robot` in the world frame (x, y), metres.
+    pub fn scan_points_world(&self, robot: usize) -> Option<Vec<Vec2>> {
+        let scan = self.robots[robot].scan.as_ref()?;
+        let (s, c) = scan.yaw.sin_cos();
+        Some(
+            scan.ranges
+                .iter()
+                .enumerate()
+                .map(|(i, d)| {
+                    let dir = self.fan.direction(i);
+                    let w = [c * dir[0] - s * dir[1], s * dir[0] + c * dir[1]];
+                    [scan.origin[0] + d * w[0], scan.origin[1] + d * w[1]]
+                })
+                .collect(),
+        )
+    }
+
+    /// Advance exactly one time step.
+    pub fn step(&mut self) {
+        let dt = self.scene.time_step;
+        for i in 0..self.robots.len() {
+            self.move_robot(i, dt);
+        }
+        self.steps += 1;
+        let mode = self.signals.ints.get(HOKUYO_SIGNAL).copied().unwrap_or(0);
+        if mode >= 1 {
+            for i in 0..self.robots.len() {
+                self.scan_robot(i);
+            }
+            if mode == 1 {
+                self.signals.ints.insert(HOKUYO_SIGNAL.to_string(), 0);
+            }
+        }
+    }
+
+    fn move_robot(&mut self, i: usize, dt: f64) {
+        let r = &self.robots[i];
+        let speeds = approach(r.wheel_speeds, r.wheel_targets, MAX_WHEEL_ACCELERATION * dt);
+        let twist = twist_from_wheels(speeds);
+        let start = r.pose;
+        let was_in_contact = r.in_contact;
+        let moving = twist.vx != 0.0 || twist.vy != 0.0 || twist.omega != 0.0;
+        let mut pose = start;
+        let mut blocked = false;
+        if moving {
+            let full = integrate(start, twist, dt);
+            if self.footprint_free(i, full) {
+                pose = full;
+            } else {
+                blocked = true;
+                // Largest free fraction of the step, by bisection (start is free).
+                let (mut lo, mut hi) = (0.0, 1.0);
+                for _ in 0..12 {
+                    let mid = 0.5 * (lo + hi);
+                    if self.footprint_free(i, integrate(start, twist, dt * mid)) {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                pose = integrate(start, twist, dt * lo);
+            }
+        }
+        let r = &mut self.robots[i];
+        r.wheel_speeds = speeds;
+        for k in 0..4 {
+            r.wheel_angles[k] = wrap_joint(r.wheel_angles[k] + speeds[k] * dt);
+        }
+        r.twist = twist;
+        r.pose = Pose2 {
+            yaw: wrap_yaw(pose.yaw),
+            ..pose
+        };
+        if blocked && !was_in_contact {
+            r.collisions += 1;
+        }
+        r.in_contact = blocked;
+    }
+
+    /// True if robot `i` at `pose` overlaps no obstacle, no other robot, and stays in bounds.
+    pub fn footprint_free(&mut self, i: usize, pose: Pose2) -> bool {
+        let model = self.robots[i].model;
+        let half = model.footprint_half_extents();
+        let cuboid = Cuboid::new(Vector2::new(half[0], half[1]));
+        let iso = Isometry2::new(Vector2::new(pose.x, pose.y), pose.yaw);
+        let corners = rect_corners([pose.x, pose.y], half, pose.yaw);
+        let b = self.scene.bounds;
+        if corners.iter().any(|c| !b.contains(*c)) {
+            return false;
+        }
+        let lo = [
+            corners.iter().map(|c| c[0]).fold(f64::INFINITY, f64::min),
+            corners.iter().map(|c| c[1]).fold(f64::INFINITY, f64::min),
+        ];
+        let hi = [
+            corners.iter().map(|c| c[0]).fold(f64::NEG_INFINITY, f64::max),
+            corners.iter().map(|c| c[1]).fold(f64::NEG_INFINITY, f64::max),
+        ];
+        self.scratch.dedup.begin(self.statics.len());
+        self.scratch.near.clear();
+        let (dedup, near) = (&mut self.scratch.dedup, &mut self.scratch.near);
+        self.static_grid.query(lo, hi, |k| {
+            if dedup.first(k) {
+                near.push(k);
+            }
+        });
+        for &k in &self.scratch.near {
+            if overlaps(&iso, &cuboid, &self.statics[k as usize]) {
+                return false;
+            }
+        }
+        for (j, other) in self.robots.iter().enumerate() {
+            if j == i {
+                continue;
+            }
+            let dx = other.pose.x - pose.x;
+            let dy = other.pose.y - pose.y;
+            let reach = model.footprint_radius() + other.model.footprint_radius();
+            if dx * dx + dy * dy > reach * reach {
+                continue;
+            }
+            if overlaps(&iso, &cuboid, &other.model.footprint_at(other.pose)) {
+                return false;
+            }
+        }
+        true
+    }
+
+    /// Take a scan for robot `i` now (also called by [`World::step`] when the Hokuyo is on).
+    pub fn scan_robot(&mut self, i: usize) {
+        let pose = self.robots[i].pose;
+        let (s, c) = pose.yaw.sin_cos();
+        let o = [
+            pose.x + c * HOKUYO_ORIGIN[0] - s * HOKUYO_ORIGIN[1],
+            pose.y + s * HOKUYO_ORIGIN[0] + c * HOKUYO_ORIGIN[1],
+        ];
+        let range = self.fan.range;
+        self.scratch.dynamic.clear();
+        for (j, other) in self.robots.iter().enumerate() {
+            if j == i {
+                continue;
+            }
+            let dx = other.pose.x - o[0];
+            let dy = other.pose.y - o[1];
+            let reach = range + other.model.footprint_radius();
+            if dx * dx + dy * dy <= reach * reach {
+                Primitive::push_shape(&other.model.footprint_at(other.pose), &mut self.scratch.dynamic);
+            }
+        }
+        let mut ranges = self.robots[i]
+            .scan
+            .take()
+            .map(|s| s.ranges)
+            .unwrap_or_default();
+        ranges.resize(self.fan.len(), range);
+        self.caster
+            .cast_fan(&self.fan, o, pose.yaw, &self.scratch.dynamic, &mut self.scratch.cast, &mut ranges);
+        if self.scene.laser.noise {
+            for d in ranges.iter_mut() {
+                if *d < range {
+                    // URG-04LX accuracy: ±30 mm up to 1 m, ±3 % of the distance beyond.
+                    let bound = if *d <= 1.0 { 0.03 } else { 0.03 * *d };
+                    let u = unit_f64(&mut self.rng) * 2.0 - 1.0;
+                    *d = (*d + bound * u).clamp(0.0, range * (1.0 - 1e-9));
+                }
+            }
+        }
+        self.robots[i].scan = Some(Scan {
+            step: self.steps,
+            origin: o,
+            yaw: pose.yaw,
+            ranges,
+        });
+    }
+
+    /// A 64-bit FNV-1a hash of a canonical serialisation of the whole dynamic
+    /// state: step count, RNG position, every robot, every signal, every scan.
+    pub fn digest(&self) -> u64 {
+        let mut h = Fnv::new();
+        h.u64(self.steps);
+        h.u64(self.seed);
+        h.u128(self.rng.get_word_pos());
+        h.u64(self.robots.len() as u64);
+        for r in &self.robots {
+            for v in [r.pose.x, r.pose.y, r.pose.yaw] {
+                h.f64(v);
+            }
+            for v in r.wheel_targets.iter().chain(&r.wheel_speeds).chain(&r.wheel_angles).chain(&r.arm_targets) {
+                h.f64(*v);
+            }
+            for v in [r.twist.vx, r.twist.vy, r.twist.omega] {
+                h.f64(v);
+            }
+            h.u64(r.collisions);
+            h.u64(r.in_contact as u64);
+            match &r.scan {
+                None => h.u64(0),
+                Some(s) => {
+                    h.u64(1);
+                    h.u64(s.step);
+                    h.f64(s.origin[0]);
+                    h.f64(s.origin[1]);
+                    h.f64(s.yaw);
+                    for d in &s.ranges {
+                        h.f64(*d);
+                    }
+                }
+            }
+        }
+        h.u64(self.signals.ints.len() as u64);
+        for (k, v) in &self.signals.ints {
+            h.bytes(k.as_bytes());
+            h.u64(*v as i64 as u64);
+        }
+        h.u64(self.signals.floats.len() as u64);
+        for (k, v) in &self.signals.floats {
+            h.bytes(k.as_bytes());
+            h.f64(*v);
+        }
+        h.u64(self.signals.strings.len() as u64);
+        for (k, v) in &self.signals.strings {
+            h.bytes(k.as_bytes());
+            h.bytes(v);
+        }
+        h.finish()
+    }
+}
+
+fn overlaps(iso: &Isometry2<f64>, cuboid: &Cuboid, shape: &Shape) -> bool {
+    let (other_iso, other): (Isometry2<f64>, Box<dyn ParryShape>) = match *shape {
+        Shape::Rect {
+            center,
+            half_extents,
+            yaw,
+        } => (
+            Isometry2::new(Vector2::new(center[0], center[1]), yaw),
+            Box::new(Cuboid::new(Vector2::new(half_extents[0], half_extents[1]))),
+        ),
+        Shape::Circle { center, radius } => (
+            Isometry2::new(Vector2::new(center[0], center[1]), 0.0),
+            Box::new(Ball::new(radius)),
+        ),
+    };
+    parry2d_f64::query::intersection_test(iso, cuboid, &other_iso, other.as_ref()).unwrap_or(true)
+}
+
+/// Pose after moving with a constant body twist for `dt` seconds (midpoint rule).
+pub fn integrate(p: Pose2, t: BodyTwist, dt: f64) -> Pose2 {
+    let mid = p.yaw + 0.5 * t.omega * dt;
+    let (s, c) = mid.sin_cos();
+    Pose2 {
+        x: p.x + (t.vx * c - t.vy * s) * dt,
+        y: p.y + (t.vx * s + t.vy * c) * dt,
+        yaw: p.yaw + t.omega * dt,
+    }
+}
+
+/// Wrap a yaw to (−π, π], radians.
+pub fn wrap_yaw(a: f64) -> f64 {
+    let w = raycast::wrap_to_pi(a);
+    if w == -std::f64::consts::PI {
+        std::f64::consts::PI
+    } else {
+        w
+    }
+}
+
+fn wrap_joint(a: f64) -> f64 {
+    wrap_yaw(a)
+}
+
+/// A uniform number in [0, 1) from the top 53 bits of one RNG word.
+fn unit_f64(rng: &mut ChaCha8Rng) -> f64 {
+    (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
+/// 64-bit FNV-1a.
+struct Fnv(u64);
+
+impl Fnv {
+    fn new() -> Fnv {
+        Fnv(0xcbf2_9ce4_8422_2325)
+    }
+    fn bytes(&mut self, b: &[u8]) {
+        self.u64(b.len() as u64);
+        for x in b {
+            self.0 ^= *x as u64;
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    fn raw(&mut self, b: &[u8]) {
+        for x in b {
+            self.0 ^= *x as u64;
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    fn u64(&mut self, v: u64) {
+        self.raw(&v.to_le_bytes());
+    }
+    fn u128(&mut self, v: u128) {
+        self.raw(&v.to_le_bytes());
+    }
+    fn f64(&mut self, v: f64) {
+        self.raw(&v.to_bits().to_le_bytes());
+    }
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
+#[cfg(test)]
+mod tests;
