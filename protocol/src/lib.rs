@@ -1,0 +1,22 @@
+//! The simx wire protocol.
+//!
+//! A connection starts with [`ClientFrame::Hello`] (protocol name and
+//! version); the server answers [`ServerFrame::Welcome`] or
+//! [`ServerFrame::Refused`]. Then every [`ClientFrame::Request`] gets exactly
+//! one [`ServerFrame::Reply`] with the same `seq`. Frames are a `u32`
+//! little-endian length and a bincode body ([`codec`]).
+//!
+//! The calls mirror the V-REP legacy remote API (`simxGetObjectPosition`,
+//! `simxReadVisionSensor`, …); operation modes and return codes live on the
+//! client side, as in V-REP, with [`WireMode`] telling the server whether to
+//! answer once, stream or stop a stream. This crate depends on no other simx crate.
+
+pub mod codec;
+pub mod error;
+pub mod message;
+pub mod types;
+
+pub use codec::{decode_body, encode_frame, frame_len, read_frame, try_decode, write_frame, MAX_FRAME_LEN};
+pub use error::ProtocolError;
+pub use message::*;
+pub use types::{OpMode, ReturnCode};

@@ -1,0 +1,360 @@
+//! Messages: the handshake, requests carrying remote-API calls, and replies.
+
+use serde::{Deserialize, Serialize};
+
+/// Protocol name sent in the handshake.
+pub const PROTOCOL_NAME: &str = "simx";
+/// Protocol version; a server refuses any other.
+pub const PROTOCOL_VERSION: u32 = 1;
+
+/// Every frame a client sends.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum ClientFrame {
+    /// The first frame of a connection.
+    Hello {
+        /// Must be [`PROTOCOL_NAME`].
+        protocol: String,
+        /// Must be [`PROTOCOL_VERSION`].
+        version: u32,
+        /// Free text naming the client, for logs.
+        client_name: String,
+    },
+    /// A batch of calls, answered by one [`Reply`] with the same `seq`.
+    Request(Request),
+}
+
+/// Every frame a server sends.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum ServerFrame {
+    /// The handshake was accepted.
+    Welcome {
+        /// The server's protocol version.
+        version: u32,
+        /// Id of this connection on the server.
+        client_id: u32,
+        /// Name of the loaded scene.
+        scene: String,
+        /// Simulation time step, seconds.
+        time_step: f64,
+    },
+    /// The handshake was refused; the server closes the connection.
+    Refused {
+        /// Why.
+        reason: String,
+    },
+    /// The answer to a [`Request`].
+    Reply(Reply),
+    /// A fatal error on this connection (bad frame, time-out); the server closes it.
+    Fatal {
+        /// What went wrong.
+        reason: String,
+    },
+    /// The server is shutting down; pending calls will not be answered.
+    Shutdown,
+}
+
+/// How the server treats one command of a request.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum WireMode {
+    /// Execute once and answer (V-REP oneshot and oneshot_wait).
+    Once,
+    /// Execute now and again after every step, sending each new value (streaming).
+    Stream,
+    /// Stop a stream with the same key (discontinue).
+    Discontinue,
+}
+
+/// One remote-API call with its wire mode.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Command {
+    /// The call.
+    pub call: Call,
+    /// How to execute it.
+    pub mode: WireMode,
+}
+
+/// A batch of commands sent together (one `simxPauseCommunication` batch, or one call).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Request {
+    /// Sequence number chosen by the client, echoed in the reply.
+    pub seq: u64,
+    /// The commands, executed in order against the same world state.
+    pub commands: Vec<Command>,
+}
+
+/// The remote-API calls, named after their `simx` functions. Handles are
+/// V-REP object handles; `-1` as `relative_to` means the world frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Call {
+    /// `simxGetObjectHandle`.
+    GetObjectHandle {
+        /// V-REP object name, e.g. `youBot#0` or `rollingJoint_fl`.
+        name: String,
+    },
+    /// `simxGetObjectPosition`: metres.
+    GetObjectPosition {
+        /// Object.
+        object: i32,
+        /// Frame the position is expressed in (−1: world).
+        relative_to: i32,
+    },
+    /// `simxGetObjectOrientation`: V-REP Euler angles α, β, γ, radians.
+    GetObjectOrientation {
+        /// Object.
+        object: i32,
+        /// Frame the orientation is expressed in (−1: world).
+        relative_to: i32,
+    },
+    /// `simxSetJointTargetVelocity`: rad/s.
+    SetJointTargetVelocity {
+        /// Joint.
+        joint: i32,
+        /// Target velocity, rad/s.
+        velocity: f64,
+    },
+    /// `simxGetJointPosition`: radians.
+    GetJointPosition {
+        /// Joint.
+        joint: i32,
+    },
+    /// `simxReadVisionSensor` on a fastHokuyo sensor: the 15-value packet and the point packet.
+    ReadVisionSensor {
+        /// `fastHokuyo_sensor1` or `fastHokuyo_sensor2` (or a copy's).
+        sensor: i32,
+    },
+    /// The typed scan of the Hokuyo that `sensor` belongs to: ranges and world points.
+    ReadHokuyo {
+        /// Either of the robot's two Hokuyo sensors, or the robot itself.
+        sensor: i32,
+    },
+    /// `simxGetIntegerSignal`.
+    GetIntegerSignal {
+        /// Signal name.
+        name: String,
+    },
+    /// `simxSetIntegerSignal`.
+    SetIntegerSignal {
+        /// Signal name.
+        name: String,
+        /// Value.
+        value: i32,
+    },
+    /// `simxClearIntegerSignal` (an empty name clears all).
+    ClearIntegerSignal {
+        /// Signal name.
+        name: String,
+    },
+    /// `simxGetFloatSignal`.
+    GetFloatSignal {
+        /// Signal name.
+        name: String,
+    },
+    /// `simxSetFloatSignal`.
+    SetFloatSignal {
+        /// Signal name.
+        name: String,
+        /// Value.
+        value: f64,
+    },
+    /// `simxClearFloatSignal` (an empty name clears all).
+    ClearFloatSignal {
+        /// Signal name.
+        name: String,
+    },
+    /// `simxGetStringSignal`.
+    GetStringSignal {
+        /// Signal name.
+        name: String,
+    },
+    /// `simxSetStringSignal`.
+    SetStringSignal {
+        /// Signal name.
+        name: String,
+        /// Raw value.
+        value: Vec<u8>,
+    },
+    /// `simxClearStringSignal` (an empty name clears all).
+    ClearStringSignal {
+        /// Signal name.
+        name: String,
+    },
+    /// `simxStartSimulation`.
+    StartSimulation,
+    /// `simxPauseSimulation`.
+    PauseSimulation,
+    /// `simxStopSimulation`: restores the scene's initial state and seed.
+    StopSimulation,
+    /// `simxSynchronous`.
+    Synchronous {
+        /// Enable stepping mode for this client.
+        enable: bool,
+    },
+    /// `simxSynchronousTrigger`: answered once the step it enabled has run.
+    SynchronousTrigger,
+    /// The round trip behind `simxGetPingTime`.
+    Ping,
+    /// The world digest after the latest step.
+    GetDigest,
+    /// Claim a robot's joints for this client.
+    ClaimRobot {
+        /// The robot or any of its parts.
+        robot: i32,
+    },
+    /// Release a claim.
+    ReleaseRobot {
+        /// The robot or any of its parts.
+        robot: i32,
+    },
+}
+
+/// Identifies a call for inbox and stream purposes: the call without its
+/// values (V-REP's command id plus command data).
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub struct CallKey {
+    /// Which function.
+    pub kind: u16,
+    /// First handle argument (or 0).
+    pub a: i32,
+    /// Second handle argument (or 0).
+    pub b: i32,
+    /// Name argument (or empty).
+    pub name: String,
+}
+
+impl Call {
+    /// The key of this call.
+    pub fn key(&self) -> CallKey {
+        let k = |kind: u16, a: i32, b: i32, name: &str| CallKey {
+            kind,
+            a,
+            b,
+            name: name.to_string(),
+        };
+        match self {
+            Call::GetObjectHandle { name } => k(1, 0, 0, name),
+            Call::GetObjectPosition { object, relative_to } => k(2, *object, *relative_to, ""),
+            Call::GetObjectOrientation { object, relative_to } => k(3, *object, *relative_to, ""),
+            Call::SetJointTargetVelocity { joint, .. } => k(4, *joint, 0, ""),
+            Call::GetJointPosition { joint } => k(5, *joint, 0, ""),
+            Call::ReadVisionSensor { sensor } => k(6, *sensor, 0, ""),
+            Call::ReadHokuyo { sensor } => k(7, *sensor, 0, ""),
+            Call::GetIntegerSignal { name } => k(8, 0, 0, name),
+            Call::SetIntegerSignal { name, .. } => k(9, 0, 0, name),
+            Call::ClearIntegerSignal { name } => k(10, 0, 0, name),
+            Call::GetFloatSignal { name } => k(11, 0, 0, name),
+            Call::SetFloatSignal { name, .. } => k(12, 0, 0, name),
+            Call::ClearFloatSignal { name } => k(13, 0, 0, name),
+            Call::GetStringSignal { name } => k(14, 0, 0, name),
+            Call::SetStringSignal { name, .. } => k(15, 0, 0, name),
+            Call::ClearStringSignal { name } => k(16, 0, 0, name),
+            Call::StartSimulation => k(17, 0, 0, ""),
+            Call::PauseSimulation => k(18, 0, 0, ""),
+            Call::StopSimulation => k(19, 0, 0, ""),
+            Call::Synchronous { enable } => k(20, *enable as i32, 0, ""),
+            Call::SynchronousTrigger => k(21, 0, 0, ""),
+            Call::Ping => k(22, 0, 0, ""),
+            Call::GetDigest => k(23, 0, 0, ""),
+            Call::ClaimRobot { robot } => k(24, *robot, 0, ""),
+            Call::ReleaseRobot { robot } => k(25, *robot, 0, ""),
+        }
+    }
+
+    /// True for reads whose value can change with every step (may be streamed).
+    pub fn is_streamable(&self) -> bool {
+        matches!(
+            self,
+            Call::GetObjectPosition { .. }
+                | Call::GetObjectOrientation { .. }
+                | Call::GetJointPosition { .. }
+                | Call::ReadVisionSensor { .. }
+                | Call::ReadHokuyo { .. }
+                | Call::GetIntegerSignal { .. }
+                | Call::GetFloatSignal { .. }
+                | Call::GetStringSignal { .. }
+                | Call::GetDigest
+        )
+    }
+}
+
+/// A value a call returns.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Value {
+    /// No value (set calls, control calls).
+    None,
+    /// An object handle.
+    Handle(i32),
+    /// Three numbers: a position (m) or Euler angles (rad).
+    Vec3([f64; 3]),
+    /// A float (joint position, float signal).
+    Float(f64),
+    /// An integer signal.
+    Int(i32),
+    /// A string signal.
+    Bytes(Vec<u8>),
+    /// `simxReadVisionSensor`'s result.
+    Vision {
+        /// Detection state.
+        detection: bool,
+        /// Auxiliary packets: the 15 default values, then width, height and (x, y, z, d) per point.
+        packets: Vec<Vec<f32>>,
+    },
+    /// A typed Hokuyo scan.
+    Hokuyo(HokuyoScan),
+    /// A world digest.
+    Digest {
+        /// Steps taken.
+        step: u64,
+        /// 64-bit digest of the world state.
+        digest: u64,
+    },
+}
+
+/// One full scan of a robot's Hokuyo, both sensors, counter-clockwise.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HokuyoScan {
+    /// Step after which the scan was taken.
+    pub step: u64,
+    /// Sensor origin in the world, metres.
+    pub origin: [f64; 2],
+    /// Distance per beam from the sensor origin, metres (the range where nothing was hit).
+    pub ranges: Vec<f64>,
+    /// Beam end points in the world frame, metres.
+    pub points: Vec<[f64; 2]>,
+    /// Maximum range, metres.
+    pub range_max: f64,
+}
+
+/// The outcome of one call.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum CallResult {
+    /// It worked.
+    Ok(Value),
+    /// The server refused it (V-REP's remote error); the text says why.
+    Err(String),
+}
+
+/// What every reply carries about the server.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ReplyHeader {
+    /// Steps taken.
+    pub step: u64,
+    /// Simulation time of the last step, milliseconds.
+    pub sim_time_ms: u64,
+    /// V-REP server state bits: 1 = not stopped, 2 = paused.
+    pub server_state: u8,
+    /// Digest of the world after the last step.
+    pub digest: u64,
+}
+
+/// The answer to a request.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Reply {
+    /// The request's `seq`.
+    pub seq: u64,
+    /// Server state when the reply was made.
+    pub header: ReplyHeader,
+    /// One result per command, in order.
+    pub results: Vec<CallResult>,
+    /// Fresh values of this client's streams, when a step has run since they were last sent.
+    pub streams: Vec<(Call, CallResult)>,
+}
