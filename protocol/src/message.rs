@@ -195,6 +195,11 @@ pub enum Call {
     Ping,
     /// The world digest after the latest step.
     GetDigest,
+    /// How many contacts the robot has had (blocked motions after free ones).
+    GetCollisionCount {
+        /// The robot or any of its parts.
+        robot: i32,
+    },
     /// Claim a robot's joints for this client.
     ClaimRobot {
         /// The robot or any of its parts.
@@ -256,6 +261,7 @@ impl Call {
             Call::GetDigest => k(23, 0, 0, ""),
             Call::ClaimRobot { robot } => k(24, *robot, 0, ""),
             Call::ReleaseRobot { robot } => k(25, *robot, 0, ""),
+            Call::GetCollisionCount { robot } => k(26, *robot, 0, ""),
         }
     }
 
@@ -272,6 +278,7 @@ impl Call {
                 | Call::GetFloatSignal { .. }
                 | Call::GetStringSignal { .. }
                 | Call::GetDigest
+                | Call::GetCollisionCount { .. }
         )
     }
 }

@@ -48,6 +48,9 @@ pub enum Error {
         /// The client that holds the claim.
         owner: u32,
     },
+    /// The call is not allowed in the current state.
+    #[error("{0}")]
+    NotAllowed(String),
     /// A scene could not be loaded.
     #[error(transparent)]
     Scene(#[from] simx_scenes::SceneError),

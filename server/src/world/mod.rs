@@ -497,7 +497,7 @@ impl World {
         });
     }
 
-    /// A 64-bit FNV-1a hash of a canonical serialisation of the whole dynamic
+    /// A 64-bit FNV-1a-style hash of a canonical serialisation of the whole dynamic
     /// state: step count, RNG position, every robot, every signal, every scan.
     pub fn digest(&self) -> u64 {
         let mut h = Fnv::new();
@@ -598,7 +598,7 @@ fn unit_f64(rng: &mut ChaCha8Rng) -> f64 {
     (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
 }
 
-/// 64-bit FNV-1a.
+/// A 64-bit FNV-1a-style hash over bytes and 64-bit words.
 struct Fnv(u64);
 
 impl Fnv {
@@ -612,20 +612,19 @@ impl Fnv {
             self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
         }
     }
-    fn raw(&mut self, b: &[u8]) {
-        for x in b {
-            self.0 ^= *x as u64;
-            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
-        }
-    }
+    /// Whole 64-bit words are mixed in one multiply each (FNV-1a over words):
+    /// eight times cheaper than bytes, and still order-sensitive.
     fn u64(&mut self, v: u64) {
-        self.raw(&v.to_le_bytes());
+        self.0 ^= v;
+        self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        self.0 ^= self.0 >> 29;
     }
     fn u128(&mut self, v: u128) {
-        self.raw(&v.to_le_bytes());
+        self.u64(v as u64);
+        self.u64((v >> 64) as u64);
     }
     fn f64(&mut self, v: f64) {
-        self.raw(&v.to_bits().to_le_bytes());
+        self.u64(v.to_bits());
     }
     fn finish(&self) -> u64 {
         self.0

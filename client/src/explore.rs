@@ -1,0 +1,644 @@
+//! The thesis control loop of section 6.6, ported: scan, target, pathfind,
+//! path_check, rotate, forward, until no reachable frontier is left.
+//!
+//! Every stage and decision of the MATLAB code is kept, including its
+//! quirks (algorithms.md §6): a target is a free sample next to an unknown
+//! one in the flattened meshgrid list, a path is followed up to its
+//! second-to-last roadmap node, and more than 10 failed plans end the run.
+//! Deviations are options, the thesis behaviour being the default, except
+//! where noted on [`ExploreConfig`].
+
+use std::io::IsTerminal;
+use std::time::Instant;
+
+use rand_chacha::rand_core::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use simx_protocol::OpMode;
+use simx_scenes::{GridSpec, GroundTruth, Scene, Vec2};
+
+use crate::error::{ClientError, Result};
+use crate::mapping::{Cell, OccupancyGrid};
+use crate::planning::{grid_frontiers, randi, thesis_candidates, thesis_mesh, Prm};
+use crate::remote::Simx;
+use crate::trs::{transform, vrchk, youbot_drive, youbot_hokuyo, youbot_hokuyo_init, youbot_init, YoubotHandles};
+
+/// How targets are chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FrontierRule {
+    /// The thesis's flattened-list rule on the 0.08 m meshgrid.
+    Thesis,
+    /// 8-neighbour frontier cells in clusters, the path-nearest reachable one.
+    Grid,
+}
+
+/// The thesis's constants (the defaults) and the options around them.
+#[derive(Debug, Clone)]
+pub struct ExploreConfig {
+    /// V-REP name of the robot to drive.
+    pub robot: String,
+    /// Seed of the explorer's RNG (target draws, PRM samples).
+    pub seed: u64,
+    /// The map: 16 m × 16 m at 10 cells/m from (−8, −8) in the thesis.
+    pub grid: GridSpec,
+    /// Target rule.
+    pub frontier: FrontierRule,
+    /// Stop with an error after this much simulated time, seconds.
+    pub max_sim_time: f64,
+    /// Inflation of the copy used for targets, metres (thesis 0.2).
+    pub target_inflation: f64,
+    /// Inflation of the copy the PRM plans on, metres (thesis 0.4).
+    pub plan_inflation: f64,
+    /// PRM nodes (thesis 400).
+    pub prm_nodes: usize,
+    /// PRM connection distance, metres (thesis 1.5).
+    pub prm_connection_distance: f64,
+    /// Meshgrid step for the thesis frontier rule, metres (thesis 0.08).
+    pub mesh_step: f64,
+    /// Random candidates drawn per target (thesis 10).
+    pub random_candidates: usize,
+    /// From this many failures on, a random candidate is taken (thesis: finish < 6 draws the nearest).
+    pub random_after_failures: usize,
+    /// More failures than this end the run (thesis 10).
+    pub max_failures: usize,
+    /// Rotation is done when the heading error is below this, radians (thesis 0.1°).
+    pub heading_tolerance: f64,
+    /// …and the yaw changed less than this in the last step, radians (thesis 0.01°).
+    pub settle_tolerance: f64,
+    /// forwBackVel = −gain × distance (thesis 0.6).
+    pub forward_gain: f64,
+    /// An intermediate waypoint is reached within this distance, metres (thesis 0.05).
+    pub waypoint_tolerance: f64,
+    /// The thesis moves only if `100·rotVel < 0.6·distance`, which lets any
+    /// clockwise error pass; with `true` (the default) the test uses |rotVel|,
+    /// so the robot never drives while turning hard either way.
+    pub heading_check_abs: bool,
+    /// Draw one `plan_NNN.png` per plan into this directory.
+    pub plot_dir: Option<std::path::PathBuf>,
+    /// Print progress on stderr.
+    pub progress: bool,
+    /// Scene ground truth for live coverage (progress line, t90/t99).
+    pub truth: Option<(GroundTruth, Vec<bool>)>,
+}
+
+impl ExploreConfig {
+    /// The thesis defaults for `robot`.
+    pub fn thesis(robot: &str, seed: u64) -> ExploreConfig {
+        ExploreConfig {
+            robot: robot.into(),
+            seed,
+            grid: GridSpec::thesis(),
+            frontier: FrontierRule::Thesis,
+            max_sim_time: 7200.0,
+            target_inflation: 0.2,
+            plan_inflation: 0.4,
+            prm_nodes: 400,
+            prm_connection_distance: 1.5,
+            mesh_step: 0.08,
+            random_candidates: 10,
+            random_after_failures: 6,
+            max_failures: 10,
+            heading_tolerance: 0.1f64.to_radians(),
+            settle_tolerance: 0.01f64.to_radians(),
+            forward_gain: 0.6,
+            waypoint_tolerance: 0.05,
+            heading_check_abs: true,
+            plot_dir: None,
+            progress: false,
+            truth: None,
+        }
+    }
+}
+
+/// Why the exploration ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FinishReason {
+    /// No candidate left (thesis: "Unable to find target, mapping ended").
+    NoCandidates,
+    /// More than `max_failures` failed plans in a row (thesis: "Map finished").
+    Failures,
+    /// `max_sim_time` was reached.
+    MaxSimTime,
+}
+
+impl FinishReason {
+    /// Text for summaries.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            FinishReason::NoCandidates => "no_candidates",
+            FinishReason::Failures => "plan_failures",
+            FinishReason::MaxSimTime => "max_sim_time",
+        }
+    }
+
+    /// True for the thesis's own ends.
+    pub fn is_thesis_end(self) -> bool {
+        self != FinishReason::MaxSimTime
+    }
+}
+
+/// One pose sample of the trajectory.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrajectoryPoint {
+    /// Simulation time, seconds.
+    pub t: f64,
+    /// x, metres.
+    pub x: f64,
+    /// y, metres.
+    pub y: f64,
+    /// Yaw, radians.
+    pub yaw: f64,
+}
+
+/// What an exploration produced.
+#[derive(Debug, Clone)]
+pub struct Exploration {
+    /// The final map.
+    pub map: OccupancyGrid,
+    /// Why it ended.
+    pub finished: FinishReason,
+    /// Simulation time, seconds.
+    pub sim_time_s: f64,
+    /// Wall time, seconds.
+    pub wall_time_s: f64,
+    /// Steps triggered.
+    pub steps: u64,
+    /// Completed 360° scans.
+    pub scans: u64,
+    /// Plans attempted.
+    pub plans: u64,
+    /// Distance driven, metres.
+    pub path_length_m: f64,
+    /// Contacts reported by the server.
+    pub collisions: i32,
+    /// Pose after every step.
+    pub trajectory: Vec<TrajectoryPoint>,
+    /// Coverage over time, (sim time, coverage), when ground truth was given.
+    pub coverage_curve: Vec<(f64, f64)>,
+    /// World digest after the last step.
+    pub world_digest: u64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Stage {
+    Scan,
+    Target,
+    Pathfind,
+    PathCheck,
+    Rotate,
+    Forward,
+}
+
+impl Stage {
+    fn name(self) -> &'static str {
+        match self {
+            Stage::Scan => "scan",
+            Stage::Target => "target",
+            Stage::Pathfind => "pathfind",
+            Stage::PathCheck => "path_check",
+            Stage::Rotate => "rotate",
+            Stage::Forward => "forward",
+        }
+    }
+}
+
+/// Corke's `angdiff(a, b)`: a − b wrapped to [−π, π).
+pub fn angdiff(a: f64, b: f64) -> f64 {
+    use std::f64::consts::PI;
+    (a - b + PI).rem_euclid(2.0 * PI) - PI
+}
+
+fn pdist(a: Vec2, b: Vec2) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+}
+
+/// Share of `reachable` cells the map marks free.
+pub fn coverage(map: &OccupancyGrid, reachable: &[bool]) -> f64 {
+    let total = reachable.iter().filter(|r| **r).count();
+    if total == 0 {
+        return 0.0;
+    }
+    let covered = map.cells().iter().zip(reachable).filter(|(c, r)| **r && **c == Cell::Free).count();
+    covered as f64 / total as f64
+}
+
+/// Share of the map's known cells, farther than 0.1 m from every obstacle
+/// boundary (by their centre), that disagree with the ground truth.
+pub fn map_error(map: &OccupancyGrid, truth: &GroundTruth) -> f64 {
+    let spec = map.spec;
+    let (mut known, mut wrong) = (0usize, 0usize);
+    for r in 0..spec.rows {
+        for c in 0..spec.cols {
+            let cell = map.get(c, r);
+            if cell == Cell::Unknown {
+                continue;
+            }
+            let p = spec.cell_center(c, r);
+            if truth.distance_to_boundary(p) < 0.1 {
+                continue;
+            }
+            known += 1;
+            let occupied = truth.spec == spec && truth.occupied[spec.index(c, r)] || truth.clearance(p) <= 0.0;
+            if occupied != (cell == Cell::Occupied) {
+                wrong += 1;
+            }
+        }
+    }
+    if known == 0 {
+        0.0
+    } else {
+        wrong as f64 / known as f64
+    }
+}
+
+/// Ground truth and reachable free cells of `scene` for robot `robot` on `spec`.
+pub fn ground_truth(scene: &Scene, robot: &str, spec: GridSpec) -> Option<(GroundTruth, Vec<bool>)> {
+    let r = scene.robots.iter().find(|r| r.name == robot)?;
+    let truth = GroundTruth::rasterise(scene, spec);
+    let reach = truth.reachable_free([r.start.x, r.start.y]);
+    Some((truth, reach))
+}
+
+/// Run the thesis loop on `simx` (already connected) until it ends.
+pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
+    let wall = Instant::now();
+    let suffix = cfg.robot.find('#').map_or("", |i| &cfg.robot[i..]).to_string();
+    let (rc, robot_handle) = simx.get_object_handle(&cfg.robot, OpMode::OneshotWait);
+    if !rc.is_ok() {
+        return Err(ClientError::Invalid(format!("no robot named {:?} in the scene {:?}", cfg.robot, simx.scene_name())));
+    }
+    vrchk(simx.start_simulation(OpMode::OneshotWait), false, "simxStartSimulation")?;
+    let mut h: YoubotHandles = youbot_init(simx, &suffix)?;
+    h = youbot_hokuyo_init(simx, h)?;
+    vrchk(simx.synchronous(true), false, "simxSynchronous")?;
+    let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
+    let mut map = OccupancyGrid::new(cfg.grid);
+    let mesh = thesis_mesh(&cfg.grid, cfg.mesh_step);
+    let dt = simx.time_step();
+    let tty = std::io::stderr().is_terminal();
+
+    let (mut forw_back_vel, left_right_vel, mut rot_vel) = (0.0, 0.0, 0.0);
+    let mut prev_ori = 0.0;
+    let mut stage = Stage::Scan;
+    let mut scan_stage = 0;
+    let (mut temp_angle1, mut temp_angle2) = (0.0, 0.0);
+    let mut path: Vec<Vec2> = Vec::new();
+    let mut path_stage = 1usize;
+    let mut finish = 0usize;
+    let mut target: Vec2 = [0.0, 0.0];
+    let mut theta = 0.0;
+    let mut pos: Vec2 = [0.0, 0.0];
+    let mut yaw: f64;
+    let mut blacklist: Vec<Vec2> = Vec::new();
+
+    let mut out = Exploration {
+        map: map.clone(),
+        finished: FinishReason::MaxSimTime,
+        sim_time_s: 0.0,
+        wall_time_s: 0.0,
+        steps: 0,
+        scans: 0,
+        plans: 0,
+        path_length_m: 0.0,
+        collisions: 0,
+        trajectory: Vec::new(),
+        coverage_curve: Vec::new(),
+        world_digest: 0,
+    };
+    let mut last_progress = Instant::now();
+    let mut last_stage = None;
+
+    let reference = h.reference;
+    let read_pose = |simx: &mut Simx| -> Result<([f64; 3], [f64; 3])> {
+        let (rc, p) = simx.get_object_position(reference, -1, OpMode::Buffer);
+        vrchk(rc, true, "simxGetObjectPosition")?;
+        let (rc, e) = simx.get_object_orientation(reference, -1, OpMode::Buffer);
+        vrchk(rc, true, "simxGetObjectOrientation")?;
+        Ok((p, e))
+    };
+    let finished = 'run: loop {
+        if simx.get_connection_id() == -1 {
+            return Err(ClientError::Disconnected(simx.lost_reason().unwrap_or("lost").to_string()));
+        }
+        let sim_time = out.steps as f64 * dt;
+        if sim_time >= cfg.max_sim_time {
+            break 'run FinishReason::MaxSimTime;
+        }
+
+        if stage == Stage::Scan {
+            let (p, e) = read_pose(simx)?;
+            pos = [p[0], p[1]];
+            yaw = e[2];
+            let trf = transform(p, e);
+            let (pts, contacts) = youbot_hokuyo(simx, &h, OpMode::Buffer, Some(&trf));
+            let mut poly = Vec::with_capacity(pts.len() + 2);
+            poly.push(pos);
+            poly.extend(pts.iter().map(|q| [q[0], q[1]]));
+            poly.push(pos);
+            map.fill_polygon_free(&poly);
+            for (q, hit) in pts.iter().zip(&contacts) {
+                if *hit {
+                    map.set([q[0], q[1]], Cell::Occupied);
+                }
+            }
+            if scan_stage == 0 {
+                temp_angle1 = yaw + std::f64::consts::PI;
+                scan_stage = 1;
+            }
+            if scan_stage == 1 {
+                rot_vel = angdiff(temp_angle1, yaw);
+                if angdiff(temp_angle1, yaw).abs() < cfg.heading_tolerance && angdiff(prev_ori, yaw).abs() < cfg.settle_tolerance {
+                    rot_vel = 0.0;
+                    temp_angle2 = yaw + std::f64::consts::PI;
+                    scan_stage = 2;
+                }
+                prev_ori = yaw;
+            }
+            if scan_stage == 2 {
+                rot_vel = angdiff(temp_angle2, yaw);
+                if angdiff(temp_angle2, yaw).abs() < cfg.heading_tolerance && angdiff(prev_ori, yaw).abs() < cfg.settle_tolerance {
+                    rot_vel = 0.0;
+                    stage = Stage::Target;
+                    scan_stage = 3;
+                    out.scans += 1;
+                }
+                prev_ori = yaw;
+            }
+        }
+
+        if stage == Stage::Target {
+            let inflated = map.inflated(cfg.target_inflation);
+            let chosen = match cfg.frontier {
+                FrontierRule::Thesis => {
+                    let candidate = thesis_candidates(&inflated, &mesh);
+                    if candidate.is_empty() {
+                        None
+                    } else if finish < cfg.random_after_failures {
+                        let mut best = candidate[0];
+                        let mut best_d = pdist(pos, best);
+                        for _ in 0..cfg.random_candidates {
+                            let c = candidate[randi(&mut rng, candidate.len())];
+                            let d = pdist(pos, c);
+                            if best_d > d {
+                                best = c;
+                                best_d = d;
+                            }
+                        }
+                        Some(best)
+                    } else {
+                        Some(candidate[randi(&mut rng, candidate.len())])
+                    }
+                }
+                FrontierRule::Grid => grid_target(&map, &inflated, cfg, pos, &blacklist),
+            };
+            match chosen {
+                Some(t) => {
+                    target = t;
+                    stage = Stage::Pathfind;
+                }
+                None => break 'run FinishReason::NoCandidates,
+            }
+        }
+
+        if stage == Stage::Pathfind {
+            out.plans += 1;
+            let mut plan_map = map.inflated(cfg.plan_inflation);
+            if cfg.frontier == FrontierRule::Grid {
+                clear_around(&mut plan_map, &map, pos, cfg.plan_inflation);
+            }
+            let prm = Prm::build(&plan_map, cfg.prm_nodes, cfg.prm_connection_distance, &mut rng);
+            let found = prm.find_path(&plan_map, pos, target);
+            if let Some(dir) = &cfg.plot_dir {
+                crate::output::plot_plan(dir, out.plans, &map, &prm, found.as_ref().ok().and_then(|p| p.as_deref()), pos, target)?;
+            }
+            match found {
+                Ok(Some(p)) => {
+                    path = p;
+                    path_stage = 1;
+                    scan_stage = 0;
+                    stage = Stage::PathCheck;
+                    finish = 0;
+                }
+                _ => {
+                    stage = Stage::Target;
+                    finish += 1;
+                    if cfg.frontier == FrontierRule::Grid {
+                        blacklist.push(target);
+                    }
+                    if finish > cfg.max_failures {
+                        break 'run FinishReason::Failures;
+                    }
+                }
+            }
+        }
+
+        if stage == Stage::PathCheck {
+            // MATLAB: if path_stage <= path_stages - 2 (1-based), i.e. up to the second-to-last node.
+            if path_stage + 3 <= path.len() {
+                let w = path[path_stage];
+                theta = (w[1] - pos[1]).atan2(w[0] - pos[0]) + std::f64::consts::FRAC_PI_2;
+                stage = Stage::Rotate;
+            } else {
+                stage = Stage::Scan;
+            }
+        }
+
+        if stage == Stage::Rotate {
+            let (p, e) = read_pose(simx)?;
+            pos = [p[0], p[1]];
+            yaw = e[2];
+            rot_vel = angdiff(theta, yaw);
+            if angdiff(theta, yaw).abs() < cfg.heading_tolerance && angdiff(prev_ori, yaw).abs() < cfg.settle_tolerance {
+                rot_vel = 0.0;
+                stage = Stage::Forward;
+            }
+            prev_ori = yaw;
+        }
+
+        if stage == Stage::Forward {
+            let (p, e) = read_pose(simx)?;
+            pos = [p[0], p[1]];
+            yaw = e[2];
+            let w = path[path_stage];
+            theta = (w[1] - pos[1]).atan2(w[0] - pos[0]) + std::f64::consts::FRAC_PI_2;
+            rot_vel = angdiff(theta, yaw);
+            let d = pdist(pos, w);
+            let turn = if cfg.heading_check_abs { rot_vel.abs() } else { rot_vel };
+            forw_back_vel = if 100.0 * turn < cfg.forward_gain * d { -cfg.forward_gain * d } else { 0.0 };
+            if path_stage + 3 == path.len() {
+                if forw_back_vel.abs() < 0.001 {
+                    forw_back_vel = 0.0;
+                    rot_vel = 0.0;
+                    path_stage += 1;
+                    stage = Stage::PathCheck;
+                }
+            } else if d < cfg.waypoint_tolerance {
+                path_stage += 1;
+                stage = Stage::PathCheck;
+            }
+        }
+
+        h = youbot_drive(simx, h, forw_back_vel, left_right_vel, rot_vel)?;
+        let rc = simx.synchronous_trigger();
+        if simx.get_connection_id() == -1 {
+            return Err(ClientError::Disconnected(simx.lost_reason().unwrap_or("lost").to_string()));
+        }
+        vrchk(rc, false, "simxSynchronousTrigger")?;
+        out.steps += 1;
+        if let Ok((p, e)) = read_pose(simx) {
+            let last = out.trajectory.last().map(|t| [t.x, t.y]);
+            if let Some(l) = last {
+                out.path_length_m += pdist(l, [p[0], p[1]]);
+            }
+            out.trajectory.push(TrajectoryPoint { t: out.steps as f64 * dt, x: p[0], y: p[1], yaw: e[2] });
+        }
+        if let Some((_, reach)) = &cfg.truth {
+            if out.steps % 20 == 0 {
+                out.coverage_curve.push((out.steps as f64 * dt, coverage(&map, reach)));
+            }
+        }
+        if cfg.progress {
+            let changed = last_stage != Some(stage);
+            if (tty && last_progress.elapsed().as_millis() >= 200) || (!tty && changed) {
+                let cov = cfg.truth.as_ref().map(|(_, r)| coverage(&map, r));
+                let t = out.steps as f64 * dt;
+                let rtf = t / wall.elapsed().as_secs_f64().max(1e-9);
+                let cov_text = cov.map_or("-".to_string(), |c| format!("{:.1}%", 100.0 * c));
+                if tty {
+                    eprint!("\r{}: explored {cov_text} | sim {t:.1} s | {rtf:.0}x real time | {:<10}", cfg.robot, stage.name());
+                } else {
+                    eprintln!("{}: stage {} | explored {cov_text} | sim {t:.1} s | {rtf:.0}x real time", cfg.robot, stage.name());
+                }
+                last_progress = Instant::now();
+            }
+            last_stage = Some(stage);
+        }
+    };
+    if cfg.progress && tty {
+        eprintln!();
+    }
+    let _ = youbot_drive(simx, h, 0.0, 0.0, 0.0);
+    let (_, _, digest) = simx.get_digest(OpMode::OneshotWait);
+    out.world_digest = digest;
+    out.collisions = simx.get_collision_count(robot_handle).1;
+    out.finished = finished;
+    out.map = map;
+    out.sim_time_s = out.steps as f64 * dt;
+    out.wall_time_s = wall.elapsed().as_secs_f64();
+    if let Some((_, reach)) = &cfg.truth {
+        out.coverage_curve.push((out.sim_time_s, coverage(&out.map, reach)));
+    }
+    Ok(out)
+}
+
+/// Cells within `radius` of the robot that the raw map knows to be free are
+/// made free in the plan map, so a robot that ended up inside the inflated
+/// band can still plan its way out (grid mode only).
+fn clear_around(plan: &mut OccupancyGrid, raw: &OccupancyGrid, pos: Vec2, radius: f64) {
+    let spec = plan.spec;
+    let Some((c0, r0)) = spec.cell_of(pos) else { return };
+    let n = (radius * spec.resolution).ceil() as i64;
+    for dr in -n..=n {
+        for dc in -n..=n {
+            let (c, r) = (c0 as i64 + dc, r0 as i64 + dr);
+            if c < 0 || r < 0 || c as usize >= spec.cols || r as usize >= spec.rows {
+                continue;
+            }
+            let (c, r) = (c as usize, r as usize);
+            if pdist(spec.cell_center(c, r), pos) <= radius * 0.5 + 0.1 && raw.get(c, r) == Cell::Free {
+                plan.set_cell(c, r, Cell::Free);
+            }
+        }
+    }
+}
+
+/// Grid mode: breadth-first over cells free in the plan-inflated map, from
+/// the robot, to the first cell within 0.5 m of a frontier cluster that is
+/// not near an earlier failed target.
+fn grid_target(map: &OccupancyGrid, _target_map: &OccupancyGrid, cfg: &ExploreConfig, pos: Vec2, blacklist: &[Vec2]) -> Option<Vec2> {
+    let spec = map.spec;
+    let clusters = grid_frontiers(map, 3);
+    if clusters.is_empty() {
+        return None;
+    }
+    let reach_cells = (0.5 * spec.resolution).round() as i64;
+    let mut near = vec![false; spec.len()];
+    for cluster in &clusters {
+        for &(c, r) in cluster {
+            for dr in -reach_cells..=reach_cells {
+                for dc in -reach_cells..=reach_cells {
+                    if dr * dr + dc * dc > reach_cells * reach_cells {
+                        continue;
+                    }
+                    let (x, y) = (c as i64 + dc, r as i64 + dr);
+                    if x >= 0 && y >= 0 && (x as usize) < spec.cols && (y as usize) < spec.rows {
+                        near[spec.index(x as usize, y as usize)] = true;
+                    }
+                }
+            }
+        }
+    }
+    let mut plan = map.inflated(cfg.plan_inflation);
+    clear_around(&mut plan, map, pos, cfg.plan_inflation);
+    let (c0, r0) = spec.cell_of(pos)?;
+    let mut seen = vec![false; spec.len()];
+    let mut queue = std::collections::VecDeque::from([(c0, r0)]);
+    seen[spec.index(c0, r0)] = true;
+    while let Some((c, r)) = queue.pop_front() {
+        let p = spec.cell_center(c, r);
+        if near[spec.index(c, r)] && pdist(p, pos) > 0.3 && !blacklist.iter().any(|b| pdist(*b, p) < 0.5) {
+            return Some(p);
+        }
+        for (dc, dr) in [(1i64, 0i64), (-1, 0), (0, 1), (0, -1)] {
+            let (x, y) = (c as i64 + dc, r as i64 + dr);
+            if x < 0 || y < 0 || x as usize >= spec.cols || y as usize >= spec.rows {
+                continue;
+            }
+            let (x, y) = (x as usize, y as usize);
+            let i = spec.index(x, y);
+            if !seen[i] && plan.get(x, y) == Cell::Free {
+                seen[i] = true;
+                queue.push_back((x, y));
+            }
+        }
+    }
+    None
+}
+
+/// Sim time at which the coverage curve first reaches `level`.
+pub fn time_to(curve: &[(f64, f64)], level: f64) -> Option<f64> {
+    curve.iter().find(|(_, c)| *c >= level).map(|(t, _)| *t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn angdiff_is_corkes() {
+        use std::f64::consts::PI;
+        assert!((angdiff(1.0, 0.5) - 0.5).abs() < 1e-12);
+        assert!((angdiff(PI, 0.0) + PI).abs() < 1e-12, "+π wraps to −π");
+        assert!((angdiff(-3.0, 3.0) - (2.0 * PI - 6.0)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn coverage_and_error_on_a_hand_made_map() {
+        let scene = simx_scenes::builtin("empty_room").unwrap();
+        let (truth, reach) = ground_truth(&scene, "youBot", GridSpec::thesis()).unwrap();
+        let mut map = OccupancyGrid::new(GridSpec::thesis());
+        assert_eq!(coverage(&map, &reach), 0.0);
+        // Mark the left half of the room free.
+        for (i, r) in reach.iter().enumerate() {
+            let (c, row) = (i % map.spec.cols, i / map.spec.cols);
+            if *r && map.spec.cell_center(c, row)[0] < 0.0 {
+                map.set_cell(c, row, Cell::Free);
+            }
+        }
+        assert!((coverage(&map, &reach) - 0.5).abs() < 0.01);
+        assert_eq!(map_error(&map, &truth), 0.0);
+        // A wrong "occupied" cell in the open counts as an error.
+        map.set([-1.0, -1.0], Cell::Occupied);
+        assert!(map_error(&map, &truth) > 0.0);
+        assert_eq!(time_to(&[(1.0, 0.5), (2.0, 0.95)], 0.9), Some(2.0));
+    }
+}

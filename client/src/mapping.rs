@@ -1,0 +1,280 @@
+//! The thesis map: a ternary occupancy grid with MATLAB's indexing,
+//! `inflate`, and a scanline polygon fill that replaces `inpolygon` on a mesh.
+//!
+//! The thesis only ever writes 0 (free) and 1 (occupied) with `setOccupancy`
+//! and reads the ternary `checkOccupancy`, so cells are stored as
+//! [`Cell::Unknown`], [`Cell::Free`] or [`Cell::Occupied`]. Under
+//! `inflate`'s rule (spread the maximum, skip unknown sources,
+//! algorithms.md §1.5) this means: occupied cells dilate over everything,
+//! unknown never grows, free changes nothing.
+
+pub use simx_scenes::GridSpec;
+use simx_scenes::Vec2;
+
+/// What `checkOccupancy` says of a cell.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Cell {
+    /// Never written (−1).
+    Unknown,
+    /// Free (0).
+    Free,
+    /// Occupied (1).
+    Occupied,
+}
+
+impl Cell {
+    /// The MATLAB ternary value: −1, 0 or 1.
+    pub fn ternary(self) -> i8 {
+        match self {
+            Cell::Unknown => -1,
+            Cell::Free => 0,
+            Cell::Occupied => 1,
+        }
+    }
+}
+
+/// An occupancy grid (row 0 at the bottom; MATLAB's row 1 is our last row).
+#[derive(Debug, Clone, PartialEq)]
+pub struct OccupancyGrid {
+    /// Geometry.
+    pub spec: GridSpec,
+    cells: Vec<Cell>,
+}
+
+impl OccupancyGrid {
+    /// An all-unknown grid.
+    pub fn new(spec: GridSpec) -> OccupancyGrid {
+        OccupancyGrid { spec, cells: vec![Cell::Unknown; spec.len()] }
+    }
+
+    /// The cell at `(col, row)`.
+    pub fn get(&self, col: usize, row: usize) -> Cell {
+        self.cells[self.spec.index(col, row)]
+    }
+
+    /// All cells, row-major from the bottom row.
+    pub fn cells(&self) -> &[Cell] {
+        &self.cells
+    }
+
+    /// `checkOccupancy` at a world point; `None` outside the map.
+    pub fn check(&self, p: Vec2) -> Option<Cell> {
+        self.spec.cell_of(p).map(|(c, r)| self.get(c, r))
+    }
+
+    /// `setOccupancy(map, p, v)` for one point. Points outside the map are
+    /// ignored (R2018 threw an error there).
+    pub fn set(&mut self, p: Vec2, v: Cell) {
+        if let Some((c, r)) = self.spec.cell_of(p) {
+            let i = self.spec.index(c, r);
+            self.cells[i] = v;
+        }
+    }
+
+    /// Set cell `(col, row)`.
+    pub fn set_cell(&mut self, col: usize, row: usize, v: Cell) {
+        let i = self.spec.index(col, row);
+        self.cells[i] = v;
+    }
+
+    /// Mark free every cell whose centre lies inside or on the polygon
+    /// `poly` (closed automatically), by a scanline fill over cell-centre rows.
+    /// Same rule as MATLAB's `inpolygon` (edges count as inside) applied at cell centres.
+    pub fn fill_polygon_free(&mut self, poly: &[Vec2]) {
+        for (c, r) in polygon_cells(&self.spec, poly) {
+            self.set_cell(c, r, Cell::Free);
+        }
+    }
+
+    /// `inflate(map, radius)`: a copy with occupied cells dilated by the
+    /// disk of `R = ceil(radius · resolution)` cells, `dx² + dy² ≤ (R + 0.75)²`.
+    pub fn inflated(&self, radius: f64) -> OccupancyGrid {
+        let r = (radius * self.spec.resolution - 1e-9).ceil().max(0.0) as i64;
+        let lim = (r as f64 + 0.75).powi(2);
+        let disk: Vec<(i64, i64)> = (-r..=r)
+            .flat_map(|dy| (-r..=r).map(move |dx| (dx, dy)))
+            .filter(|(dx, dy)| ((dx * dx + dy * dy) as f64) <= lim)
+            .collect();
+        let mut out = self.clone();
+        let (cols, rows) = (self.spec.cols as i64, self.spec.rows as i64);
+        for row in 0..rows {
+            for col in 0..cols {
+                if self.get(col as usize, row as usize) != Cell::Occupied {
+                    continue;
+                }
+                for (dx, dy) in &disk {
+                    let (c, rr) = (col + dx, row + dy);
+                    if c >= 0 && rr >= 0 && c < cols && rr < rows {
+                        out.set_cell(c as usize, rr as usize, Cell::Occupied);
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// A 64-bit FNV-1a hash of the cells (the `map_digest`).
+    pub fn digest(&self) -> u64 {
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for v in [self.spec.cols as u64, self.spec.rows as u64] {
+            for b in v.to_le_bytes() {
+                h = (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
+            }
+        }
+        for c in &self.cells {
+            h = (h ^ (c.ternary() as u8) as u64).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+        h
+    }
+
+    /// Number of cells in each state: (unknown, free, occupied).
+    pub fn counts(&self) -> (usize, usize, usize) {
+        let mut n = (0, 0, 0);
+        for c in &self.cells {
+            match c {
+                Cell::Unknown => n.0 += 1,
+                Cell::Free => n.1 += 1,
+                Cell::Occupied => n.2 += 1,
+            }
+        }
+        n
+    }
+}
+
+/// The cells whose centres lie inside or on `poly`.
+pub fn polygon_cells(spec: &GridSpec, poly: &[Vec2]) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    if poly.len() < 3 {
+        return out;
+    }
+    let n = poly.len();
+    let (ymin, ymax) = poly.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p[1]), b.max(p[1])));
+    let res = spec.resolution;
+    let row_of = |y: f64| (y - spec.origin[1]) * res - 0.5;
+    let r0 = row_of(ymin).ceil().max(0.0) as usize;
+    let r1 = (row_of(ymax).floor() as i64).min(spec.rows as i64 - 1);
+    let mut xs: Vec<f64> = Vec::new();
+    for row in r0 as i64..=r1 {
+        let y = spec.origin[1] + (row as f64 + 0.5) / res;
+        xs.clear();
+        // Edges that lie on this scanline: their span counts as inside.
+        let mut on_edge: Vec<(f64, f64)> = Vec::new();
+        for i in 0..n {
+            let a = poly[i];
+            let b = poly[(i + 1) % n];
+            if a[1] == y && b[1] == y {
+                on_edge.push((a[0].min(b[0]), a[0].max(b[0])));
+                continue;
+            }
+            // Half-open rule: count an edge if y is in [min, max).
+            let (lo, hi) = if a[1] < b[1] { (a, b) } else { (b, a) };
+            if y >= lo[1] && y < hi[1] {
+                xs.push(lo[0] + (y - lo[1]) * (hi[0] - lo[0]) / (hi[1] - lo[1]));
+            } else if y == hi[1] {
+                // A vertex exactly on the scanline: it is on the boundary, hence inside.
+                on_edge.push((hi[0], hi[0]));
+            }
+        }
+        xs.sort_by(|a, b| a.total_cmp(b));
+        let mut spans: Vec<(f64, f64)> = xs.chunks_exact(2).map(|p| (p[0], p[1])).collect();
+        spans.extend(on_edge);
+        for (xa, xb) in spans {
+            let c0 = ((xa - spec.origin[0]) * res - 0.5).ceil().max(0.0) as i64;
+            let c1 = (((xb - spec.origin[0]) * res - 0.5).floor() as i64).min(spec.cols as i64 - 1);
+            for col in c0..=c1 {
+                out.push((col as usize, row as usize));
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn small() -> GridSpec {
+        GridSpec::new([0.0, 0.0], 1.0, 1.0, 10.0)
+    }
+
+    #[test]
+    fn set_and_check_use_matlab_cells() {
+        let mut g = OccupancyGrid::new(GridSpec::thesis());
+        assert_eq!(g.check([0.0, 0.0]), Some(Cell::Unknown));
+        g.set([0.0, 0.0], Cell::Occupied);
+        // (0, 0) belongs to the cell below-left: its centre is (−0.05, −0.05).
+        assert_eq!(g.check([-0.05, -0.05]), Some(Cell::Occupied));
+        assert_eq!(g.check([0.05, 0.05]), Some(Cell::Unknown));
+        assert_eq!(g.check([8.01, 0.0]), None);
+    }
+
+    #[test]
+    fn inflate_uses_the_matlab_disk_and_ignores_unknown() {
+        let mut g = OccupancyGrid::new(small());
+        g.set_cell(5, 5, Cell::Occupied);
+        g.set_cell(0, 0, Cell::Free);
+        // r = 0.2 m at 10 cells/m: R = 2, 21 cells.
+        let i = g.inflated(0.2);
+        assert_eq!(i.counts().2, 21);
+        assert_eq!(i.get(7, 7), Cell::Unknown, "the (2, 2) corner is outside the disk");
+        assert_eq!(i.get(7, 6), Cell::Occupied);
+        assert_eq!(i.get(0, 0), Cell::Free, "free and unknown never spread");
+        // r = 0.4 → R = 4 → 69 cells; r = 0.1 → 9 cells.
+        assert_eq!(g.inflated(0.4).counts().2, 69);
+        assert_eq!(g.inflated(0.1).counts().2, 9);
+        // The original is untouched (copy semantics).
+        assert_eq!(g.counts().2, 1);
+    }
+
+    #[test]
+    fn polygon_fill_matches_point_in_polygon_at_centres() {
+        let spec = GridSpec::new([-2.0, -2.0], 4.0, 4.0, 10.0);
+        let poly = [[0.0, 0.0], [1.5, -0.3], [1.2, 1.4], [0.3, 0.6], [-1.1, 1.7], [-0.8, -1.2]];
+        let got: std::collections::BTreeSet<_> = polygon_cells(&spec, &poly).into_iter().collect();
+        let mut want = std::collections::BTreeSet::new();
+        for row in 0..spec.rows {
+            for col in 0..spec.cols {
+                let p = spec.cell_center(col, row);
+                if inside(&poly, p) {
+                    want.insert((col, row));
+                }
+            }
+        }
+        let extra: Vec<_> = got.difference(&want).collect();
+        let missing: Vec<_> = want.difference(&got).collect();
+        assert!(extra.is_empty() && missing.is_empty(), "extra {extra:?} missing {missing:?}");
+        assert!(got.len() > 100);
+    }
+
+    /// Crossing number, with points on an edge inside (MATLAB's inpolygon).
+    fn inside(poly: &[Vec2], p: Vec2) -> bool {
+        let mut c = false;
+        let n = poly.len();
+        for i in 0..n {
+            let a = poly[i];
+            let b = poly[(i + 1) % n];
+            let cross = (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]);
+            let within = (p[0] - a[0]) * (p[0] - b[0]) <= 0.0 && (p[1] - a[1]) * (p[1] - b[1]) <= 0.0;
+            if cross.abs() < 1e-12 && within {
+                return true;
+            }
+        }
+        for i in 0..n {
+            let a = poly[i];
+            let b = poly[(i + 1) % n];
+            if (a[1] > p[1]) != (b[1] > p[1]) && p[0] < a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]) {
+                c = !c;
+            }
+        }
+        c
+    }
+
+    #[test]
+    fn polygon_edges_count_as_inside() {
+        let spec = small();
+        // A square whose edges run exactly through cell centres 0.05 and 0.45.
+        let poly = [[0.05, 0.05], [0.45, 0.05], [0.45, 0.45], [0.05, 0.45]];
+        let cells: std::collections::BTreeSet<_> = polygon_cells(&spec, &poly).into_iter().collect();
+        assert_eq!(cells.len(), 25, "{cells:?}");
+    }
+}

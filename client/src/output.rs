@@ -1,0 +1,201 @@
+//! Files an exploration writes: map.png, map.pgm + map.yaml (ROS
+//! map_server), trajectory.csv, and plan_NNN.png plots.
+
+use std::fs;
+use std::io::BufWriter;
+use std::path::Path;
+
+use simx_scenes::Vec2;
+
+use crate::error::{ClientError, Result};
+use crate::explore::TrajectoryPoint;
+use crate::mapping::{Cell, OccupancyGrid};
+use crate::planning::Prm;
+
+const SCALE: usize = 4;
+
+fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> ClientError + '_ {
+    move |source| ClientError::Io { path: path.display().to_string(), source }
+}
+
+/// An RGB canvas over a map, `SCALE` pixels per cell, y up.
+struct Canvas {
+    w: usize,
+    h: usize,
+    px: Vec<u8>,
+    origin: Vec2,
+    res: f64,
+}
+
+impl Canvas {
+    fn of_map(map: &OccupancyGrid) -> Canvas {
+        let spec = map.spec;
+        let (w, h) = (spec.cols * SCALE, spec.rows * SCALE);
+        let mut c = Canvas { w, h, px: vec![0; w * h * 3], origin: spec.origin, res: spec.resolution * SCALE as f64 };
+        for r in 0..spec.rows {
+            for col in 0..spec.cols {
+                let v = match map.get(col, r) {
+                    Cell::Free => 255,
+                    Cell::Unknown => 128,
+                    Cell::Occupied => 0,
+                };
+                for dy in 0..SCALE {
+                    for dx in 0..SCALE {
+                        c.put(col * SCALE + dx, r * SCALE + dy, [v, v, v]);
+                    }
+                }
+            }
+        }
+        c
+    }
+
+    fn put(&mut self, x: usize, y_up: usize, rgb: [u8; 3]) {
+        if x < self.w && y_up < self.h {
+            let y = self.h - 1 - y_up;
+            let i = (y * self.w + x) * 3;
+            self.px[i..i + 3].copy_from_slice(&rgb);
+        }
+    }
+
+    fn to_px(&self, p: Vec2) -> (f64, f64) {
+        ((p[0] - self.origin[0]) * self.res, (p[1] - self.origin[1]) * self.res)
+    }
+
+    fn line(&mut self, a: Vec2, b: Vec2, rgb: [u8; 3]) {
+        let (x0, y0) = self.to_px(a);
+        let (x1, y1) = self.to_px(b);
+        let n = ((x1 - x0).abs().max((y1 - y0).abs()).ceil() as usize).max(1);
+        for k in 0..=n {
+            let t = k as f64 / n as f64;
+            let (x, y) = (x0 + t * (x1 - x0), y0 + t * (y1 - y0));
+            if x >= 0.0 && y >= 0.0 {
+                self.put(x as usize, y as usize, rgb);
+            }
+        }
+    }
+
+    fn dot(&mut self, p: Vec2, r: i64, rgb: [u8; 3]) {
+        let (x, y) = self.to_px(p);
+        for dy in -r..=r {
+            for dx in -r..=r {
+                let (px, py) = (x as i64 + dx, y as i64 + dy);
+                if px >= 0 && py >= 0 && dx * dx + dy * dy <= r * r {
+                    self.put(px as usize, py as usize, rgb);
+                }
+            }
+        }
+    }
+
+    fn save(&self, path: &Path) -> Result<()> {
+        let file = fs::File::create(path).map_err(io_err(path))?;
+        let mut enc = png::Encoder::new(BufWriter::new(file), self.w as u32, self.h as u32);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut writer = enc
+            .write_header()
+            .map_err(|e| ClientError::Io { path: path.display().to_string(), source: std::io::Error::other(e) })?;
+        writer
+            .write_image_data(&self.px)
+            .map_err(|e| ClientError::Io { path: path.display().to_string(), source: std::io::Error::other(e) })
+    }
+}
+
+/// `map.png`: the map (free white, unknown grey, occupied black) with the
+/// trajectories in colour, as in the thesis's figure 6.13.
+pub fn write_map_png(path: &Path, map: &OccupancyGrid, trajectories: &[&[TrajectoryPoint]]) -> Result<()> {
+    let mut c = Canvas::of_map(map);
+    let colours = [[220, 30, 30], [30, 120, 220], [30, 170, 60], [200, 120, 0]];
+    for (k, traj) in trajectories.iter().enumerate() {
+        let col = colours[k % colours.len()];
+        for w in traj.windows(2) {
+            c.line([w[0].x, w[0].y], [w[1].x, w[1].y], col);
+        }
+        if let Some(first) = traj.first() {
+            c.dot([first.x, first.y], 3, col);
+        }
+    }
+    c.save(path)
+}
+
+/// A plan plot as figure 6.11: the map, the roadmap, the path and the target.
+pub fn plot_plan(
+    dir: &Path,
+    index: u64,
+    map: &OccupancyGrid,
+    prm: &Prm,
+    path: Option<&[Vec2]>,
+    start: Vec2,
+    goal: Vec2,
+) -> Result<()> {
+    fs::create_dir_all(dir).map_err(io_err(dir))?;
+    let mut c = Canvas::of_map(map);
+    for &(i, j) in &prm.edges {
+        c.line(prm.nodes[i], prm.nodes[j], [150, 180, 255]);
+    }
+    for n in &prm.nodes {
+        c.dot(*n, 1, [40, 60, 200]);
+    }
+    if let Some(p) = path {
+        for w in p.windows(2) {
+            c.line(w[0], w[1], [230, 20, 20]);
+        }
+    }
+    c.dot(start, 3, [20, 160, 20]);
+    c.dot(goal, 3, [230, 120, 0]);
+    c.save(&dir.join(format!("plan_{index:03}.png")))
+}
+
+/// `map.pgm` and `map.yaml` in the ROS map_server format (free 254, occupied 0, unknown 205).
+pub fn write_ros_map(dir: &Path, map: &OccupancyGrid) -> Result<()> {
+    let spec = map.spec;
+    let mut data = format!("P5\n{} {}\n255\n", spec.cols, spec.rows).into_bytes();
+    for r in (0..spec.rows).rev() {
+        for c in 0..spec.cols {
+            data.push(match map.get(c, r) {
+                Cell::Free => 254,
+                Cell::Occupied => 0,
+                Cell::Unknown => 205,
+            });
+        }
+    }
+    let pgm = dir.join("map.pgm");
+    fs::write(&pgm, data).map_err(io_err(&pgm))?;
+    let yaml = format!(
+        "image: map.pgm\nresolution: {}\norigin: [{}, {}, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
+        1.0 / spec.resolution,
+        spec.origin[0],
+        spec.origin[1]
+    );
+    let y = dir.join("map.yaml");
+    fs::write(&y, yaml).map_err(io_err(&y))
+}
+
+/// `trajectory.csv`: sim time, x, y, yaw per step (and robot, with several).
+pub fn write_trajectory(path: &Path, robots: &[(&str, &[TrajectoryPoint])]) -> Result<()> {
+    let mut s = String::from("robot,t,x,y,yaw\n");
+    for (name, traj) in robots {
+        for p in traj.iter() {
+            s.push_str(&format!("{name},{:.3},{:.6},{:.6},{:.6}\n", p.t, p.x, p.y, p.yaw));
+        }
+    }
+    fs::write(path, s).map_err(io_err(path))
+}
+
+/// Cell-wise union of several maps: occupied wins, then free.
+pub fn merge_maps(maps: &[&OccupancyGrid]) -> OccupancyGrid {
+    let mut out = maps[0].clone();
+    let spec = out.spec;
+    for m in &maps[1..] {
+        for r in 0..spec.rows {
+            for c in 0..spec.cols {
+                let merged = match (out.get(c, r), m.get(c, r)) {
+                    (Cell::Occupied, _) | (_, Cell::Occupied) => Cell::Occupied,
+                    (Cell::Free, _) | (_, Cell::Free) => Cell::Free,
+                    _ => Cell::Unknown,
+                };
+                out.set_cell(c, r, merged);
+            }
+        }
+    }
+    out
+}

@@ -1,0 +1,364 @@
+//! Frontiers and the probabilistic roadmap.
+//!
+//! - [`thesis_candidates`]: the thesis's rule on the flattened meshgrid list
+//!   (algorithms.md §5): a free sample whose previous or next list neighbour
+//!   is unknown. It looks along y only and wraps between columns, as the thesis did.
+//! - [`grid_frontiers`]: free cells with an unknown 8-neighbour, grouped in
+//!   8-connected clusters.
+//! - [`Prm`]: MATLAB's `robotics.PRM` semantics (algorithms.md §2): seeded
+//!   samples in free cells, edges within the connection distance whose
+//!   segment crosses only free cells, unknown treated as blocked, start and
+//!   goal linked to the nearest visible node, A* via `pathfinding`.
+
+use rand_chacha::rand_core::RngCore;
+use rand_chacha::ChaCha8Rng;
+use simx_scenes::Vec2;
+
+use crate::mapping::{Cell, GridSpec, OccupancyGrid};
+
+/// A uniform number in [0, 1) from one RNG word.
+pub fn unit(rng: &mut ChaCha8Rng) -> f64 {
+    (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
+/// MATLAB `randi([1 n])` as a 0-based index.
+pub fn randi(rng: &mut ChaCha8Rng, n: usize) -> usize {
+    ((unit(rng) * n as f64) as usize).min(n - 1)
+}
+
+/// The thesis's sample points: `meshgrid(x0:step:x1, y0:step:y1)` flattened
+/// column-major (y varies fastest), over the map limits.
+pub fn thesis_mesh(spec: &GridSpec, step: f64) -> Vec<Vec2> {
+    let w = spec.cols as f64 / spec.resolution;
+    let h = spec.rows as f64 / spec.resolution;
+    let nx = (w / step + 1e-9).floor() as usize + 1;
+    let ny = (h / step + 1e-9).floor() as usize + 1;
+    let mut out = Vec::with_capacity(nx * ny);
+    for j in 0..nx {
+        for i in 0..ny {
+            out.push([spec.origin[0] + j as f64 * step, spec.origin[1] + i as f64 * step]);
+        }
+    }
+    out
+}
+
+/// The thesis's candidates: in list order, every sample that is free in
+/// `map` and whose list predecessor or successor is unknown.
+pub fn thesis_candidates(map: &OccupancyGrid, mesh: &[Vec2]) -> Vec<Vec2> {
+    let occ: Vec<i8> = mesh.iter().map(|p| map.check(*p).map_or(1, Cell::ternary)).collect();
+    let mut out = Vec::new();
+    // MATLAB: for i = 2:length(iOccval); the successor of the last sample does not exist.
+    for i in 1..occ.len() {
+        let next_unknown = occ.get(i + 1).is_some_and(|v| *v < 0);
+        if occ[i] == 0 && (next_unknown || occ[i - 1] < 0) {
+            out.push(mesh[i]);
+        }
+    }
+    out
+}
+
+/// Free cells with at least one unknown 8-neighbour, in 8-connected clusters
+/// of at least `min_cluster` cells, each cluster sorted by cell index.
+pub fn grid_frontiers(map: &OccupancyGrid, min_cluster: usize) -> Vec<Vec<(usize, usize)>> {
+    let spec = map.spec;
+    let (cols, rows) = (spec.cols as i64, spec.rows as i64);
+    let neighbours = |c: i64, r: i64| {
+        (-1..=1)
+            .flat_map(move |dy| (-1..=1).map(move |dx| (c + dx, r + dy)))
+            .filter(move |(x, y)| (*x, *y) != (c, r) && *x >= 0 && *y >= 0 && *x < cols && *y < rows)
+    };
+    let mut is_frontier = vec![false; spec.len()];
+    for r in 0..rows {
+        for c in 0..cols {
+            if map.get(c as usize, r as usize) == Cell::Free
+                && neighbours(c, r).any(|(x, y)| map.get(x as usize, y as usize) == Cell::Unknown)
+            {
+                is_frontier[spec.index(c as usize, r as usize)] = true;
+            }
+        }
+    }
+    let mut seen = vec![false; spec.len()];
+    let mut clusters = Vec::new();
+    for start in 0..spec.len() {
+        if !is_frontier[start] || seen[start] {
+            continue;
+        }
+        let mut cluster = Vec::new();
+        let mut stack = vec![start];
+        seen[start] = true;
+        while let Some(i) = stack.pop() {
+            let (c, r) = ((i % spec.cols) as i64, (i / spec.cols) as i64);
+            cluster.push((c as usize, r as usize));
+            for (x, y) in neighbours(c, r) {
+                let j = spec.index(x as usize, y as usize);
+                if is_frontier[j] && !seen[j] {
+                    seen[j] = true;
+                    stack.push(j);
+                }
+            }
+        }
+        if cluster.len() >= min_cluster {
+            cluster.sort_by_key(|(c, r)| (*r, *c));
+            clusters.push(cluster);
+        }
+    }
+    clusters
+}
+
+/// True if every cell the segment `a`–`b` touches is free (exact grid
+/// traversal; passing through a corner checks both neighbours).
+pub fn segment_free(map: &OccupancyGrid, a: Vec2, b: Vec2) -> bool {
+    let spec = map.spec;
+    let (Some((mut c, mut r)), Some((c1, r1))) = (spec.cell_of(a), spec.cell_of(b)) else {
+        return false;
+    };
+    let free = |c: usize, r: usize| map.get(c, r) == Cell::Free;
+    if !free(c, r) {
+        return false;
+    }
+    let cell = 1.0 / spec.resolution;
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let step_c: i64 = if d[0] > 0.0 { 1 } else { -1 };
+    let step_r: i64 = if d[1] > 0.0 { 1 } else { -1 };
+    // Distance (in segment parameter t) to the next vertical / horizontal cell boundary.
+    let boundary = |idx: usize, origin: f64, step: i64| {
+        origin + (idx as f64 + if step > 0 { 1.0 } else { 0.0 }) * cell
+    };
+    let mut t_max_x = if d[0] != 0.0 { (boundary(c, spec.origin[0], step_c) - a[0]) / d[0] } else { f64::INFINITY };
+    let mut t_max_y = if d[1] != 0.0 { (boundary(r, spec.origin[1], step_r) - a[1]) / d[1] } else { f64::INFINITY };
+    let t_dx = if d[0] != 0.0 { cell / d[0].abs() } else { f64::INFINITY };
+    let t_dy = if d[1] != 0.0 { cell / d[1].abs() } else { f64::INFINITY };
+    let max_steps = spec.cols + spec.rows + 4;
+    for _ in 0..max_steps {
+        if (c, r) == (c1, r1) {
+            return true;
+        }
+        let (nc, nr) = (c as i64, r as i64);
+        if (t_max_x - t_max_y).abs() < 1e-12 {
+            // Through a corner: both side cells count.
+            let (xc, yr) = (nc + step_c, nr + step_r);
+            if !in_grid(&spec, xc, nr) || !free(xc as usize, r) || !in_grid(&spec, nc, yr) || !free(c, yr as usize) {
+                return false;
+            }
+            c = xc as usize;
+            r = yr as usize;
+            t_max_x += t_dx;
+            t_max_y += t_dy;
+        } else if t_max_x < t_max_y {
+            let xc = nc + step_c;
+            if !in_grid(&spec, xc, nr) {
+                return false;
+            }
+            c = xc as usize;
+            t_max_x += t_dx;
+        } else {
+            let yr = nr + step_r;
+            if !in_grid(&spec, nc, yr) {
+                return false;
+            }
+            r = yr as usize;
+            t_max_y += t_dy;
+        }
+        if !free(c, r) {
+            return false;
+        }
+    }
+    (c, r) == (c1, r1)
+}
+
+fn in_grid(spec: &GridSpec, c: i64, r: i64) -> bool {
+    c >= 0 && r >= 0 && (c as usize) < spec.cols && (r as usize) < spec.rows
+}
+
+/// Why `findpath` could not run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PlanError {
+    /// The start is outside the map, occupied or unknown.
+    InvalidStart,
+    /// The goal is outside the map, occupied or unknown.
+    InvalidGoal,
+}
+
+/// A probabilistic roadmap on an (inflated) occupancy grid.
+#[derive(Debug, Clone)]
+pub struct Prm {
+    /// Node positions, metres.
+    pub nodes: Vec<Vec2>,
+    /// Undirected edges as node index pairs.
+    pub edges: Vec<(usize, usize)>,
+    adjacency: Vec<Vec<(usize, u64)>>,
+}
+
+fn dist(a: Vec2, b: Vec2) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+}
+
+/// Edge costs for A*: Euclidean length in micrometres.
+fn cost(a: Vec2, b: Vec2) -> u64 {
+    (dist(a, b) * 1e6).round() as u64
+}
+
+impl Prm {
+    /// Sample up to `num_nodes` nodes uniformly over the map limits, keeping
+    /// those in free cells (at most 50 tries per node), and connect pairs
+    /// closer than `connection_distance` metres whose segment is free.
+    pub fn build(map: &OccupancyGrid, num_nodes: usize, connection_distance: f64, rng: &mut ChaCha8Rng) -> Prm {
+        let spec = map.spec;
+        let w = spec.cols as f64 / spec.resolution;
+        let h = spec.rows as f64 / spec.resolution;
+        let mut nodes = Vec::with_capacity(num_nodes);
+        let mut tries = 0;
+        while nodes.len() < num_nodes && tries < num_nodes * 50 {
+            tries += 1;
+            let p = [spec.origin[0] + unit(rng) * w, spec.origin[1] + unit(rng) * h];
+            if map.check(p) == Some(Cell::Free) {
+                nodes.push(p);
+            }
+        }
+        let mut edges = Vec::new();
+        let mut adjacency = vec![Vec::new(); nodes.len()];
+        for i in 0..nodes.len() {
+            for j in i + 1..nodes.len() {
+                let d = dist(nodes[i], nodes[j]);
+                if d <= connection_distance && segment_free(map, nodes[i], nodes[j]) {
+                    edges.push((i, j));
+                    let c = cost(nodes[i], nodes[j]);
+                    adjacency[i].push((j, c));
+                    adjacency[j].push((i, c));
+                }
+            }
+        }
+        Prm { nodes, edges, adjacency }
+    }
+
+    /// `findpath(prm, start, goal)`: `[start, nodes…, goal]`, `Ok(None)` when
+    /// the roadmap does not connect them, an error for an invalid endpoint.
+    pub fn find_path(&self, map: &OccupancyGrid, start: Vec2, goal: Vec2) -> Result<Option<Vec<Vec2>>, PlanError> {
+        if map.check(start) != Some(Cell::Free) {
+            return Err(PlanError::InvalidStart);
+        }
+        if map.check(goal) != Some(Cell::Free) {
+            return Err(PlanError::InvalidGoal);
+        }
+        if start == goal {
+            return Ok(Some(vec![start]));
+        }
+        let nearest_visible = |p: Vec2| {
+            let mut order: Vec<usize> = (0..self.nodes.len()).collect();
+            order.sort_by(|a, b| dist(self.nodes[*a], p).total_cmp(&dist(self.nodes[*b], p)).then(a.cmp(b)));
+            order.into_iter().find(|i| segment_free(map, self.nodes[*i], p))
+        };
+        let Some(goal_node) = nearest_visible(goal) else { return Ok(None) };
+        let Some(start_node) = nearest_visible(start) else { return Ok(None) };
+        let target = self.nodes[goal_node];
+        let found = pathfinding::directed::astar::astar(
+            &start_node,
+            |n| self.adjacency[*n].iter().copied(),
+            |n| cost(self.nodes[*n], target),
+            |n| *n == goal_node,
+        );
+        let Some((path, _)) = found else { return Ok(None) };
+        let mut out = vec![start];
+        for n in path {
+            let p = self.nodes[n];
+            if dist(p, *out.last().unwrap()) > f64::EPSILON {
+                out.push(p);
+            }
+        }
+        if dist(goal, *out.last().unwrap()) > f64::EPSILON {
+            out.push(goal);
+        }
+        Ok(Some(out))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand_chacha::rand_core::SeedableRng;
+
+    use super::*;
+
+    /// A 4 m × 4 m map, free, with a wall at x in [1.9, 2.1] from y = 0 to 3 (gap above).
+    fn walled() -> OccupancyGrid {
+        let spec = GridSpec::new([0.0, 0.0], 4.0, 4.0, 10.0);
+        let mut g = OccupancyGrid::new(spec);
+        for r in 0..spec.rows {
+            for c in 0..spec.cols {
+                let wall = (19..21).contains(&c) && r < 30;
+                g.set_cell(c, r, if wall { Cell::Occupied } else { Cell::Free });
+            }
+        }
+        g
+    }
+
+    #[test]
+    fn thesis_candidates_look_along_y_and_wrap() {
+        let spec = GridSpec::new([0.0, 0.0], 1.0, 1.0, 10.0);
+        let mut g = OccupancyGrid::new(spec);
+        // Left half free, right half unknown: the boundary runs along y, so
+        // the list rule sees it only through the column wrap.
+        for r in 0..10 {
+            for c in 0..5 {
+                g.set_cell(c, r, Cell::Free);
+            }
+        }
+        let mesh = thesis_mesh(&spec, 0.1);
+        assert_eq!(mesh.len(), 121);
+        assert_eq!(mesh[1], [0.0, 0.1], "y varies fastest");
+        let cands = thesis_candidates(&g, &mesh);
+        assert!(!cands.is_empty());
+        // Every candidate sits at the top or bottom of a column (a wrap), none at mid-height.
+        for c in &cands {
+            assert!(c[1] < 0.05 || c[1] > 0.95, "{c:?}");
+        }
+        // The grid rule finds the vertical boundary directly.
+        let fr = grid_frontiers(&g, 1);
+        assert_eq!(fr.len(), 1);
+        assert!(fr[0].iter().all(|(c, _)| *c == 4));
+        assert_eq!(fr[0].len(), 10);
+    }
+
+    #[test]
+    fn segments_through_walls_and_corners_are_blocked() {
+        let g = walled();
+        assert!(segment_free(&g, [0.5, 0.5], [1.5, 2.5]));
+        assert!(!segment_free(&g, [0.5, 0.5], [3.5, 0.5]));
+        assert!(segment_free(&g, [0.5, 3.5], [3.5, 3.5]));
+        // Diagonal passing exactly through the wall's top-left corner at (1.9, 3.0).
+        assert!(!segment_free(&g, [1.4, 2.5], [2.4, 3.5]));
+    }
+
+    #[test]
+    fn prm_finds_a_path_around_the_wall_and_is_seeded() {
+        let g = walled();
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let prm = Prm::build(&g, 200, 1.5, &mut rng);
+        assert_eq!(prm.nodes.len(), 200);
+        let path = prm.find_path(&g, [0.5, 0.5], [3.5, 0.5]).unwrap().expect("a path");
+        assert_eq!(path[0], [0.5, 0.5]);
+        assert_eq!(*path.last().unwrap(), [3.5, 0.5]);
+        for w in path.windows(2) {
+            assert!(segment_free(&g, w[0], w[1]), "{w:?}");
+        }
+        // It has to go over the wall's end at y = 3.
+        assert!(path.iter().any(|p| p[1] > 3.0));
+        let mut rng2 = ChaCha8Rng::seed_from_u64(3);
+        let again = Prm::build(&g, 200, 1.5, &mut rng2);
+        assert_eq!(prm.nodes, again.nodes);
+        assert_eq!(prm.find_path(&g, [2.0, 1.0], [0.5, 0.5]), Err(PlanError::InvalidStart));
+        assert_eq!(prm.find_path(&g, [0.5, 0.5], [2.0, 1.0]), Err(PlanError::InvalidGoal));
+    }
+
+    #[test]
+    fn disconnected_roadmap_gives_no_path() {
+        let spec = GridSpec::new([0.0, 0.0], 4.0, 4.0, 10.0);
+        let mut g = OccupancyGrid::new(spec);
+        for r in 0..spec.rows {
+            for c in 0..spec.cols {
+                g.set_cell(c, r, if (19..21).contains(&c) { Cell::Occupied } else { Cell::Free });
+            }
+        }
+        let prm = Prm::build(&g, 100, 1.5, &mut ChaCha8Rng::seed_from_u64(1));
+        assert_eq!(prm.find_path(&g, [0.5, 0.5], [3.5, 0.5]), Ok(None));
+    }
+}

@@ -1,0 +1,542 @@
+//! A blocking client whose methods mirror MATLAB's `remApi` (`simxGetObjectPosition`…).
+//!
+//! As in V-REP, the inbox and the operation modes live on this side:
+//! `oneshot` sends and returns the previous reply for the same call (or
+//! `novalue`), `oneshot_wait` sends and waits, `streaming` asks the server to
+//! send the value again after every step, `buffer` reads the latest value
+//! with no traffic, `discontinue` stops a stream and `remove` drops a value.
+//! Replies are read whenever the client waits for one, and every reply
+//! carries fresh stream values, so after `synchronous_trigger` and one
+//! blocking call (`get_ping_time`) every buffer read is post-step.
+
+use std::collections::BTreeMap;
+use std::io::{Read, Write};
+use std::net::{SocketAddr, TcpStream, ToSocketAddrs};
+use std::time::{Duration, Instant};
+
+use simx_protocol::{
+    encode_frame, try_decode, Call, CallKey, CallResult, ClientFrame, Command, HokuyoScan, OpMode, ReplyHeader,
+    Request, ReturnCode, ServerFrame, Value, WireMode, PROTOCOL_NAME, PROTOCOL_VERSION,
+};
+
+use crate::error::{ClientError, Result};
+
+/// One entry of the inbox: the latest reply for a call.
+#[derive(Debug, Clone)]
+struct Entry {
+    result: CallResult,
+    sim_time_ms: u64,
+}
+
+/// A connection to a simx server.
+#[derive(Debug)]
+pub struct Simx {
+    stream: Option<TcpStream>,
+    buf: Vec<u8>,
+    addr: SocketAddr,
+    client_id: u32,
+    scene: String,
+    time_step: f64,
+    timeout: Duration,
+    seq: u64,
+    outbox: Vec<Command>,
+    paused: bool,
+    sent: BTreeMap<u64, Vec<(CallKey, WireMode)>>,
+    inbox: BTreeMap<CallKey, Entry>,
+    last_header: Option<ReplyHeader>,
+    last_cmd_time_ms: u64,
+    lost: Option<String>,
+}
+
+impl Simx {
+    /// `simxStart`: connect to `addr` and shake hands.
+    ///
+    /// With `wait_until_connected`, connection attempts are retried every
+    /// 100 ms until `timeout` has passed. `timeout` is also the time-out of
+    /// every blocking call.
+    pub fn start(addr: &str, wait_until_connected: bool, timeout: Duration, client_name: &str) -> Result<Simx> {
+        let err = |reason: String| ClientError::Connect { addr: addr.to_string(), reason };
+        let target = addr
+            .to_socket_addrs()
+            .map_err(|e| err(e.to_string()))?
+            .next()
+            .ok_or_else(|| err("no address".into()))?;
+        let deadline = Instant::now() + timeout;
+        let stream = loop {
+            let left = deadline.saturating_duration_since(Instant::now()).max(Duration::from_millis(1));
+            match TcpStream::connect_timeout(&target, left) {
+                Ok(s) => break s,
+                Err(e) if wait_until_connected && Instant::now() + Duration::from_millis(100) < deadline => {
+                    tracing::debug!(error = %e, "connect failed, retrying");
+                    std::thread::sleep(Duration::from_millis(100));
+                }
+                Err(e) => return Err(err(e.to_string())),
+            }
+        };
+        stream.set_nodelay(true).map_err(|e| err(e.to_string()))?;
+        let mut simx = Simx {
+            stream: Some(stream),
+            buf: Vec::with_capacity(64 * 1024),
+            addr: target,
+            client_id: 0,
+            scene: String::new(),
+            time_step: 0.0,
+            timeout,
+            seq: 0,
+            outbox: Vec::new(),
+            paused: false,
+            sent: BTreeMap::new(),
+            inbox: BTreeMap::new(),
+            last_header: None,
+            last_cmd_time_ms: 0,
+            lost: None,
+        };
+        simx.send_frame(&ClientFrame::Hello {
+            protocol: PROTOCOL_NAME.into(),
+            version: PROTOCOL_VERSION,
+            client_name: client_name.into(),
+        })
+        .map_err(|e| err(e.to_string()))?;
+        match simx.read_server_frame(Some(deadline)) {
+            Ok(Some(ServerFrame::Welcome { client_id, scene, time_step, .. })) => {
+                simx.client_id = client_id;
+                simx.scene = scene;
+                simx.time_step = time_step;
+                Ok(simx)
+            }
+            Ok(Some(ServerFrame::Refused { reason })) => Err(ClientError::Refused(reason)),
+            Ok(Some(other)) => Err(ClientError::Protocol(format!("expected Welcome, got {other:?}"))),
+            Ok(None) => Err(err("no handshake reply within the time-out".into())),
+            Err(e) => Err(err(e.to_string())),
+        }
+    }
+
+    /// The server's id for this connection.
+    pub fn client_id(&self) -> u32 {
+        self.client_id
+    }
+
+    /// The scene the server runs.
+    pub fn scene_name(&self) -> &str {
+        &self.scene
+    }
+
+    /// The server's simulation time step, seconds.
+    pub fn time_step(&self) -> f64 {
+        self.time_step
+    }
+
+    /// The server address.
+    pub fn addr(&self) -> SocketAddr {
+        self.addr
+    }
+
+    /// `simxGetConnectionId`: 1 while connected, −1 once the connection is lost.
+    pub fn get_connection_id(&self) -> i32 {
+        if self.stream.is_some() && self.lost.is_none() {
+            1
+        } else {
+            -1
+        }
+    }
+
+    /// Why the connection was lost, if it was.
+    pub fn lost_reason(&self) -> Option<&str> {
+        self.lost.as_deref()
+    }
+
+    /// `simxFinish`: close the connection. Pending oneshot commands are sent first.
+    pub fn finish(&mut self) {
+        let _ = self.flush(false);
+        if let Some(s) = self.stream.take() {
+            let _ = s.shutdown(std::net::Shutdown::Both);
+        }
+        self.lost.get_or_insert_with(|| "finished".into());
+    }
+
+    fn send_frame(&mut self, frame: &ClientFrame) -> Result<()> {
+        let bytes = encode_frame(frame).map_err(|e| ClientError::Protocol(e.to_string()))?;
+        let stream = self.stream.as_mut().ok_or_else(|| ClientError::Disconnected("not connected".into()))?;
+        stream.write_all(&bytes).map_err(|e| ClientError::Disconnected(e.to_string()))
+    }
+
+    /// Read one server frame, waiting until `deadline` (None: only what is already available).
+    fn read_server_frame(&mut self, deadline: Option<Instant>) -> Result<Option<ServerFrame>> {
+        loop {
+            match try_decode::<ServerFrame>(&self.buf) {
+                Ok(Some((frame, used))) => {
+                    self.buf.drain(..used);
+                    return Ok(Some(frame));
+                }
+                Ok(None) => {}
+                Err(e) => return Err(ClientError::Protocol(e.to_string())),
+            }
+            let stream = self.stream.as_mut().ok_or_else(|| ClientError::Disconnected("not connected".into()))?;
+            match deadline {
+                None => stream.set_nonblocking(true),
+                Some(d) => {
+                    let left = d.saturating_duration_since(Instant::now());
+                    if left.is_zero() {
+                        return Ok(None);
+                    }
+                    stream.set_nonblocking(false).and_then(|_| stream.set_read_timeout(Some(left)))
+                }
+            }
+            .map_err(|e| ClientError::Disconnected(e.to_string()))?;
+            let mut chunk = [0u8; 64 * 1024];
+            match stream.read(&mut chunk) {
+                Ok(0) => return Err(ClientError::Disconnected("the server closed the connection".into())),
+                Ok(n) => self.buf.extend_from_slice(&chunk[..n]),
+                Err(e)
+                    if matches!(e.kind(), std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut) =>
+                {
+                    return Ok(None)
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) => return Err(ClientError::Disconnected(e.to_string())),
+            }
+        }
+    }
+
+    fn mark_lost(&mut self, why: String) {
+        tracing::warn!(reason = %why, "connection lost");
+        self.lost = Some(why);
+        if let Some(s) = self.stream.take() {
+            let _ = s.shutdown(std::net::Shutdown::Both);
+        }
+    }
+
+    /// Merge one server frame into the inbox. Returns the seq of a reply.
+    fn absorb(&mut self, frame: ServerFrame) -> Option<u64> {
+        match frame {
+            ServerFrame::Reply(reply) => {
+                let t = reply.header.sim_time_ms;
+                self.last_header = Some(reply.header);
+                if let Some(keys) = self.sent.remove(&reply.seq) {
+                    for ((key, mode), result) in keys.into_iter().zip(reply.results) {
+                        match mode {
+                            WireMode::Discontinue => {
+                                self.inbox.remove(&key);
+                            }
+                            _ => {
+                                self.inbox.insert(key, Entry { result, sim_time_ms: t });
+                            }
+                        }
+                    }
+                }
+                for (call, result) in reply.streams {
+                    self.inbox.insert(call.key(), Entry { result, sim_time_ms: t });
+                }
+                Some(reply.seq)
+            }
+            ServerFrame::Fatal { reason } => {
+                self.mark_lost(format!("the server closed the connection: {reason}"));
+                None
+            }
+            ServerFrame::Shutdown => {
+                self.mark_lost("the server is shutting down".into());
+                None
+            }
+            other => {
+                self.mark_lost(format!("unexpected frame {other:?}"));
+                None
+            }
+        }
+    }
+
+    /// Send the outbox as one request. With `wait`, read replies until this
+    /// one has arrived or the time-out passes (`Ok(false)`).
+    fn flush(&mut self, wait: bool) -> Result<bool> {
+        if self.outbox.is_empty() && !wait {
+            return Ok(true);
+        }
+        if self.lost.is_some() {
+            return Err(ClientError::Disconnected(self.lost.clone().unwrap_or_default()));
+        }
+        self.seq += 1;
+        let seq = self.seq;
+        let commands = std::mem::take(&mut self.outbox);
+        self.sent.insert(seq, commands.iter().map(|c| (c.call.key(), c.mode)).collect());
+        if let Err(e) = self.send_frame(&ClientFrame::Request(Request { seq, commands })) {
+            self.mark_lost(e.to_string());
+            return Err(e);
+        }
+        let deadline = Instant::now() + self.timeout;
+        loop {
+            // Without waiting, only take what has already arrived, so replies never pile up.
+            let frame = match self.read_server_frame(if wait { Some(deadline) } else { None }) {
+                Ok(Some(f)) => f,
+                Ok(None) => return Ok(!wait),
+                Err(e) => {
+                    self.mark_lost(e.to_string());
+                    return Err(e);
+                }
+            };
+            let got = self.absorb(frame);
+            if self.lost.is_some() {
+                return Err(ClientError::Disconnected(self.lost.clone().unwrap_or_default()));
+            }
+            if wait && got == Some(seq) {
+                return Ok(true);
+            }
+        }
+    }
+
+    fn lookup(&mut self, key: &CallKey, take: bool) -> (ReturnCode, Option<Value>) {
+        let entry = if take { self.inbox.remove(key) } else { self.inbox.get(key).cloned() };
+        match entry {
+            None => (ReturnCode::NOVALUE, None),
+            Some(e) => {
+                self.last_cmd_time_ms = e.sim_time_ms;
+                match e.result {
+                    CallResult::Ok(v) => (ReturnCode::OK, Some(v)),
+                    CallResult::Err(msg) => {
+                        tracing::debug!(error = %msg, "remote error");
+                        (ReturnCode::REMOTE_ERROR, None)
+                    }
+                }
+            }
+        }
+    }
+
+    /// The text of the latest remote error for `call`, if the inbox holds one.
+    pub fn remote_error_text(&self, call: &Call) -> Option<String> {
+        match self.inbox.get(&call.key()) {
+            Some(Entry { result: CallResult::Err(msg), .. }) => Some(msg.clone()),
+            _ => None,
+        }
+    }
+
+    /// Run any call with a V-REP operation mode; the typed methods below wrap this.
+    pub fn call(&mut self, call: Call, mode: OpMode) -> (ReturnCode, Option<Value>) {
+        if self.stream.is_none() && !matches!(mode, OpMode::Buffer | OpMode::Remove) {
+            return (ReturnCode::INITIALIZE_ERROR.with(ReturnCode::LOCAL_ERROR), None);
+        }
+        let key = call.key();
+        let wire = match mode {
+            OpMode::Buffer => return self.lookup(&key, false),
+            OpMode::Remove => {
+                return match self.inbox.remove(&key) {
+                    Some(_) => (ReturnCode::OK, None),
+                    None => (ReturnCode::NOVALUE, None),
+                }
+            }
+            OpMode::Oneshot | OpMode::OneshotWait => WireMode::Once,
+            OpMode::Streaming => WireMode::Stream,
+            OpMode::Discontinue => WireMode::Discontinue,
+        };
+        self.outbox.retain(|c| c.call.key() != key || c.mode != wire);
+        self.outbox.push(Command { call, mode: wire });
+        if mode == OpMode::OneshotWait {
+            return match self.flush(true) {
+                Ok(true) => self.lookup(&key, true),
+                Ok(false) => (ReturnCode::TIMEOUT.with(ReturnCode::NOVALUE), None),
+                Err(_) => (ReturnCode::LOCAL_ERROR, None),
+            };
+        }
+        if !self.paused && self.flush(false).is_err() {
+            return (ReturnCode::LOCAL_ERROR, None);
+        }
+        if mode == OpMode::Discontinue {
+            self.inbox.remove(&key);
+            return (ReturnCode::OK, None);
+        }
+        self.lookup(&key, false)
+    }
+
+    /// `simxPauseCommunication`: while paused, calls collect in one message;
+    /// resuming sends them together, so they take effect in the same step.
+    pub fn pause_communication(&mut self, pause: bool) -> ReturnCode {
+        self.paused = pause;
+        if !pause && self.flush(false).is_err() {
+            return ReturnCode::LOCAL_ERROR;
+        }
+        ReturnCode::OK
+    }
+
+    /// `simxGetObjectHandle`.
+    pub fn get_object_handle(&mut self, name: &str, mode: OpMode) -> (ReturnCode, i32) {
+        match self.call(Call::GetObjectHandle { name: name.into() }, mode) {
+            (rc, Some(Value::Handle(h))) => (rc, h),
+            (rc, _) => (rc, 0),
+        }
+    }
+
+    fn vec3(&mut self, call: Call, mode: OpMode) -> (ReturnCode, [f64; 3]) {
+        match self.call(call, mode) {
+            (rc, Some(Value::Vec3(v))) => (rc, v),
+            (rc, _) => (rc, [0.0; 3]),
+        }
+    }
+
+    /// `simxGetObjectPosition`, metres, relative to `relative_to` (−1: world).
+    pub fn get_object_position(&mut self, object: i32, relative_to: i32, mode: OpMode) -> (ReturnCode, [f64; 3]) {
+        self.vec3(Call::GetObjectPosition { object, relative_to }, mode)
+    }
+
+    /// `simxGetObjectOrientation`: V-REP Euler angles α, β, γ, radians.
+    pub fn get_object_orientation(&mut self, object: i32, relative_to: i32, mode: OpMode) -> (ReturnCode, [f64; 3]) {
+        self.vec3(Call::GetObjectOrientation { object, relative_to }, mode)
+    }
+
+    /// `simxSetJointTargetVelocity`, rad/s.
+    pub fn set_joint_target_velocity(&mut self, joint: i32, velocity: f64, mode: OpMode) -> ReturnCode {
+        self.call(Call::SetJointTargetVelocity { joint, velocity }, mode).0
+    }
+
+    /// `simxGetJointPosition`, radians.
+    pub fn get_joint_position(&mut self, joint: i32, mode: OpMode) -> (ReturnCode, f64) {
+        match self.call(Call::GetJointPosition { joint }, mode) {
+            (rc, Some(Value::Float(v))) => (rc, v),
+            (rc, _) => (rc, 0.0),
+        }
+    }
+
+    /// `simxReadVisionSensor`: detection state, all auxiliary values as one
+    /// flat list, and the size of each packet (MATLAB's `auxData`, `auxPacketInfo`).
+    pub fn read_vision_sensor(&mut self, sensor: i32, mode: OpMode) -> (ReturnCode, bool, Vec<f32>, Vec<i32>) {
+        match self.call(Call::ReadVisionSensor { sensor }, mode) {
+            (rc, Some(Value::Vision { detection, packets })) => {
+                let sizes = packets.iter().map(|p| p.len() as i32).collect();
+                (rc, detection, packets.concat(), sizes)
+            }
+            (rc, _) => (rc, false, Vec::new(), Vec::new()),
+        }
+    }
+
+    /// A typed scan of the Hokuyo `sensor` belongs to.
+    pub fn read_hokuyo(&mut self, sensor: i32, mode: OpMode) -> (ReturnCode, Option<HokuyoScan>) {
+        match self.call(Call::ReadHokuyo { sensor }, mode) {
+            (rc, Some(Value::Hokuyo(s))) => (rc, Some(s)),
+            (rc, _) => (rc, None),
+        }
+    }
+
+    /// `simxGetIntegerSignal`.
+    pub fn get_integer_signal(&mut self, name: &str, mode: OpMode) -> (ReturnCode, i32) {
+        match self.call(Call::GetIntegerSignal { name: name.into() }, mode) {
+            (rc, Some(Value::Int(v))) => (rc, v),
+            (rc, _) => (rc, 0),
+        }
+    }
+
+    /// `simxSetIntegerSignal`.
+    pub fn set_integer_signal(&mut self, name: &str, value: i32, mode: OpMode) -> ReturnCode {
+        self.call(Call::SetIntegerSignal { name: name.into(), value }, mode).0
+    }
+
+    /// `simxClearIntegerSignal`.
+    pub fn clear_integer_signal(&mut self, name: &str, mode: OpMode) -> ReturnCode {
+        self.call(Call::ClearIntegerSignal { name: name.into() }, mode).0
+    }
+
+    /// `simxGetFloatSignal`.
+    pub fn get_float_signal(&mut self, name: &str, mode: OpMode) -> (ReturnCode, f64) {
+        match self.call(Call::GetFloatSignal { name: name.into() }, mode) {
+            (rc, Some(Value::Float(v))) => (rc, v),
+            (rc, _) => (rc, 0.0),
+        }
+    }
+
+    /// `simxSetFloatSignal`.
+    pub fn set_float_signal(&mut self, name: &str, value: f64, mode: OpMode) -> ReturnCode {
+        self.call(Call::SetFloatSignal { name: name.into(), value }, mode).0
+    }
+
+    /// `simxClearFloatSignal`.
+    pub fn clear_float_signal(&mut self, name: &str, mode: OpMode) -> ReturnCode {
+        self.call(Call::ClearFloatSignal { name: name.into() }, mode).0
+    }
+
+    /// `simxGetStringSignal`.
+    pub fn get_string_signal(&mut self, name: &str, mode: OpMode) -> (ReturnCode, Vec<u8>) {
+        match self.call(Call::GetStringSignal { name: name.into() }, mode) {
+            (rc, Some(Value::Bytes(v))) => (rc, v),
+            (rc, _) => (rc, Vec::new()),
+        }
+    }
+
+    /// `simxSetStringSignal`.
+    pub fn set_string_signal(&mut self, name: &str, value: &[u8], mode: OpMode) -> ReturnCode {
+        self.call(Call::SetStringSignal { name: name.into(), value: value.to_vec() }, mode).0
+    }
+
+    /// `simxClearStringSignal`.
+    pub fn clear_string_signal(&mut self, name: &str, mode: OpMode) -> ReturnCode {
+        self.call(Call::ClearStringSignal { name: name.into() }, mode).0
+    }
+
+    /// `simxStartSimulation`.
+    pub fn start_simulation(&mut self, mode: OpMode) -> ReturnCode {
+        self.call(Call::StartSimulation, mode).0
+    }
+
+    /// `simxPauseSimulation`.
+    pub fn pause_simulation(&mut self, mode: OpMode) -> ReturnCode {
+        self.call(Call::PauseSimulation, mode).0
+    }
+
+    /// `simxStopSimulation`: the scene returns to its initial state.
+    pub fn stop_simulation(&mut self, mode: OpMode) -> ReturnCode {
+        self.call(Call::StopSimulation, mode).0
+    }
+
+    /// `simxSynchronous` (blocking).
+    pub fn synchronous(&mut self, enable: bool) -> ReturnCode {
+        self.call(Call::Synchronous { enable }, OpMode::OneshotWait).0
+    }
+
+    /// `simxSynchronousTrigger` (blocking): returns once the step it enabled has run.
+    pub fn synchronous_trigger(&mut self) -> ReturnCode {
+        self.call(Call::SynchronousTrigger, OpMode::OneshotWait).0
+    }
+
+    /// `simxGetPingTime`: one blocking round trip, and its duration in milliseconds.
+    pub fn get_ping_time(&mut self) -> (ReturnCode, f64) {
+        let t = Instant::now();
+        let rc = self.call(Call::Ping, OpMode::OneshotWait).0;
+        (rc, t.elapsed().as_secs_f64() * 1000.0)
+    }
+
+    /// `simxGetLastCmdTime`: simulation time of the last reply read from the inbox, ms.
+    pub fn get_last_cmd_time(&self) -> u64 {
+        self.last_cmd_time_ms
+    }
+
+    /// `simxGetInMessageInfo`: the header of the latest reply (step, sim time, server state, digest).
+    pub fn get_in_message_info(&self) -> Option<ReplyHeader> {
+        self.last_header
+    }
+
+    /// The world digest after the latest step.
+    pub fn get_digest(&mut self, mode: OpMode) -> (ReturnCode, u64, u64) {
+        match self.call(Call::GetDigest, mode) {
+            (rc, Some(Value::Digest { step, digest })) => (rc, step, digest),
+            (rc, _) => (rc, 0, 0),
+        }
+    }
+
+    /// The robot's contact count (blocking).
+    pub fn get_collision_count(&mut self, robot: i32) -> (ReturnCode, i32) {
+        match self.call(Call::GetCollisionCount { robot }, OpMode::OneshotWait) {
+            (rc, Some(Value::Int(n))) => (rc, n),
+            (rc, _) => (rc, 0),
+        }
+    }
+
+    /// Claim a robot's joints for this client (blocking).
+    pub fn claim_robot(&mut self, robot: i32) -> ReturnCode {
+        self.call(Call::ClaimRobot { robot }, OpMode::OneshotWait).0
+    }
+
+    /// Release a claim (blocking).
+    pub fn release_robot(&mut self, robot: i32) -> ReturnCode {
+        self.call(Call::ReleaseRobot { robot }, OpMode::OneshotWait).0
+    }
+}
+
+impl Drop for Simx {
+    fn drop(&mut self) {
+        self.finish();
+    }
+}

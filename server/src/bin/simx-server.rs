@@ -1,0 +1,102 @@
+//! `simx-server`: serve a scene over the simx remote API.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Duration;
+
+use anyhow::{bail, Context};
+use simx_server::record::{replay, ReplayOutcome};
+use simx_server::{Pacing, ServerConfig, SyncRule};
+
+const USAGE: &str = "usage: simx-server [--scene NAME|FILE] [--port P] [--bind ADDR] [--mode realtime|fast|sync]
+                   [--sync all|any] [--seed N] [--client-timeout SECONDS] [--autostart] [--record FILE]
+       simx-server --replay FILE";
+
+fn main() -> anyhow::Result<()> {
+    tracing_subscriber::fmt()
+        .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()))
+        .with_writer(std::io::stderr)
+        .init();
+    let mut scene = simx_scenes::DEFAULT_SCENE.to_string();
+    let mut port = 19997u16;
+    let mut bind = "127.0.0.1".to_string();
+    let mut pacing = Pacing::RealTime;
+    let mut sync_rule = SyncRule::All;
+    let mut seed: Option<u64> = None;
+    let mut timeout = 10.0f64;
+    let mut autostart = false;
+    let mut record: Option<PathBuf> = None;
+    let mut replay_file: Option<PathBuf> = None;
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        let mut value = || args.next().with_context(|| format!("{a} needs a value\n{USAGE}"));
+        match a.as_str() {
+            "--scene" => scene = value()?,
+            "--port" => port = value()?.parse().context("--port takes a number from 0 to 65535")?,
+            "--bind" => bind = value()?,
+            "--mode" => {
+                pacing = match value()?.as_str() {
+                    "realtime" => Pacing::RealTime,
+                    "fast" => Pacing::Fast,
+                    "sync" => Pacing::Sync,
+                    m => bail!("unknown --mode {m:?}: realtime, fast or sync"),
+                }
+            }
+            "--sync" => {
+                sync_rule = match value()?.as_str() {
+                    "all" => SyncRule::All,
+                    "any" => SyncRule::Any,
+                    m => bail!("unknown --sync {m:?}: all or any"),
+                }
+            }
+            "--seed" => seed = Some(value()?.parse().context("--seed takes a whole number")?),
+            "--client-timeout" => {
+                timeout = value()?.parse().context("--client-timeout takes seconds")?;
+                if !(timeout.is_finite() && timeout > 0.0 && timeout < 1e6) {
+                    bail!("--client-timeout must be a positive number of seconds");
+                }
+            }
+            "--autostart" => autostart = true,
+            "--record" => record = Some(value()?.into()),
+            "--replay" => replay_file = Some(value()?.into()),
+            "-h" | "--help" => {
+                println!("{USAGE}");
+                return Ok(());
+            }
+            other => bail!("unknown argument {other:?}\n{USAGE}"),
+        }
+    }
+    if let Some(file) = replay_file {
+        let started = std::time::Instant::now();
+        match replay(&file).with_context(|| format!("replaying {}", file.display()))? {
+            ReplayOutcome::Ok { steps } => {
+                println!("replay ok: {steps} steps ({:.3} s)", started.elapsed().as_secs_f64());
+                return Ok(());
+            }
+            ReplayOutcome::Diverged { step, recorded, replayed } => {
+                eprintln!("replay diverged at step {step}: recorded digest {recorded:016x}, replayed {replayed:016x}");
+                std::process::exit(1);
+            }
+        }
+    }
+    let scene = Arc::new(simx_scenes::load(&scene)?);
+    let mut config = ServerConfig::new(scene.clone());
+    config.sim.pacing = pacing;
+    config.sim.sync_rule = sync_rule;
+    config.sim.seed = seed.unwrap_or(scene.seed);
+    config.sim.client_timeout = Duration::from_secs_f64(timeout);
+    config.sim.autostart = autostart;
+    config.sim.record = record;
+    let rt = tokio::runtime::Builder::new_multi_thread().enable_all().build()?;
+    rt.block_on(async move {
+        let listener = tokio::net::TcpListener::bind((bind.as_str(), port))
+            .await
+            .with_context(|| format!("cannot listen on {bind}:{port}"))?;
+        println!("listening on {}", listener.local_addr()?);
+        simx_server::run(listener, config, async {
+            let _ = tokio::signal::ctrl_c().await;
+        })
+        .await?;
+        anyhow::Ok(())
+    })
+}

@@ -1,0 +1,320 @@
+//! The TCP side: accept loop, one task per connection, graceful shutdown.
+
+use std::future::Future;
+use std::net::SocketAddr;
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::mpsc::Sender;
+use std::sync::Arc;
+use std::time::Duration;
+
+use simx_protocol::{frame_len, ClientFrame, ServerFrame, PROTOCOL_NAME, PROTOCOL_VERSION};
+use tokio::io::{AsyncReadExt, AsyncWriteExt, BufReader};
+use tokio::net::{TcpListener, TcpStream};
+use tokio::sync::{oneshot, watch, Semaphore};
+use tokio::task::JoinSet;
+use tracing::{info, info_span, warn, Instrument};
+
+use crate::error::{Error, Result};
+use crate::sim::{run_sim, SimConfig, SimMsg};
+
+/// Server settings beyond the simulation's.
+#[derive(Debug, Clone)]
+pub struct ServerConfig {
+    /// The simulation's settings.
+    pub sim: SimConfig,
+    /// Most connections served at once; more are refused with a clear reason.
+    pub max_clients: usize,
+    /// Time a new connection has to send its handshake.
+    pub handshake_timeout: Duration,
+}
+
+impl ServerConfig {
+    /// Defaults for a scene: real-time pacing, barrier lockstep, 10 s client
+    /// time-out, 1024 clients.
+    pub fn new(scene: Arc<simx_scenes::Scene>) -> ServerConfig {
+        ServerConfig {
+            sim: SimConfig {
+                seed: scene.seed,
+                scene,
+                pacing: crate::sim::Pacing::RealTime,
+                sync_rule: crate::sim::SyncRule::All,
+                client_timeout: Duration::from_secs(10),
+                autostart: false,
+                record: None,
+            },
+            max_clients: 1024,
+            handshake_timeout: Duration::from_secs(10),
+        }
+    }
+}
+
+/// Serve simx clients on `listener` until `shutdown` completes.
+///
+/// Errors on one connection end that connection only. On shutdown the
+/// listener stops, every pending call is answered with
+/// [`ServerFrame::Shutdown`], and the function returns once every connection
+/// task has finished.
+pub async fn run(listener: TcpListener, config: ServerConfig, shutdown: impl Future<Output = ()>) -> Result<()> {
+    let (sim_tx, sim_rx) = std::sync::mpsc::channel();
+    let sim_config = config.sim.clone();
+    let sim_thread = std::thread::Builder::new()
+        .name("simx-sim".into())
+        .spawn(move || run_sim(sim_config, sim_rx))?;
+    let (stop_tx, stop_rx) = watch::channel(false);
+    let limit = Arc::new(Semaphore::new(config.max_clients));
+    let next_id = Arc::new(AtomicU32::new(1));
+    let mut tasks = JoinSet::new();
+    let scene_name = config.sim.scene.name.clone();
+    let time_step = config.sim.scene.time_step;
+    tokio::pin!(shutdown);
+    loop {
+        tokio::select! {
+            _ = &mut shutdown => break,
+            accepted = listener.accept() => {
+                let (stream, peer) = match accepted {
+                    Ok(a) => a,
+                    Err(e) => {
+                        warn!(error = %e, "accept failed");
+                        tokio::time::sleep(Duration::from_millis(10)).await;
+                        continue;
+                    }
+                };
+                let id = next_id.fetch_add(1, Ordering::Relaxed);
+                let permit = limit.clone().try_acquire_owned().ok();
+                let conn = Connection {
+                    id,
+                    peer,
+                    sim: sim_tx.clone(),
+                    stop: stop_rx.clone(),
+                    scene: scene_name.clone(),
+                    time_step,
+                    handshake_timeout: config.handshake_timeout,
+                };
+                let span = info_span!("client", id, %peer);
+                tasks.spawn(async move {
+                    let _permit = permit.as_ref();
+                    if permit.is_none() {
+                        conn.refuse(stream, "server full: too many clients").await;
+                    } else if let Err(e) = conn.serve(stream).await {
+                        info!(error = %e, "connection ended with an error");
+                    }
+                }.instrument(span));
+            }
+            Some(_) = tasks.join_next(), if !tasks.is_empty() => {}
+        }
+    }
+    info!("shutting down");
+    let _ = stop_tx.send(true);
+    let _ = sim_tx.send(SimMsg::Shutdown);
+    drop(sim_tx);
+    let drain = async { while tasks.join_next().await.is_some() {} };
+    if tokio::time::timeout(Duration::from_secs(5), drain).await.is_err() {
+        warn!("some connections did not close in time");
+        tasks.abort_all();
+    }
+    match sim_thread.join() {
+        Ok(r) => r,
+        Err(_) => Err(Error::NotAllowed("the simulation thread panicked".into())),
+    }
+}
+
+struct Connection {
+    id: u32,
+    peer: SocketAddr,
+    sim: Sender<SimMsg>,
+    stop: watch::Receiver<bool>,
+    scene: String,
+    time_step: f64,
+    handshake_timeout: Duration,
+}
+
+async fn read_frame(rd: &mut BufReader<tokio::net::tcp::OwnedReadHalf>) -> Result<Option<ClientFrame>> {
+    let mut header = [0u8; 4];
+    match rd.read_exact(&mut header).await {
+        Ok(_) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => return Ok(None),
+        Err(e) => return Err(e.into()),
+    }
+    let len = frame_len(header).map_err(|e| Error::Protocol(e.to_string()))?;
+    let mut body = vec![0u8; len];
+    rd.read_exact(&mut body)
+        .await
+        .map_err(|_| Error::Protocol("connection closed in the middle of a frame".into()))?;
+    simx_protocol::decode_body(&body).map(Some).map_err(|e| Error::Protocol(e.to_string()))
+}
+
+async fn write_frame(wr: &mut tokio::net::tcp::OwnedWriteHalf, frame: &ServerFrame) -> Result<()> {
+    let bytes = simx_protocol::encode_frame(frame).map_err(|e| Error::Protocol(e.to_string()))?;
+    wr.write_all(&bytes).await?;
+    Ok(())
+}
+
+impl Connection {
+    async fn refuse(&self, stream: TcpStream, reason: &str) {
+        let (_, mut wr) = stream.into_split();
+        let _ = write_frame(&mut wr, &ServerFrame::Refused { reason: reason.into() }).await;
+    }
+
+    async fn serve(mut self, stream: TcpStream) -> Result<()> {
+        stream.set_nodelay(true)?;
+        let (rd, mut wr) = stream.into_split();
+        let mut rd = BufReader::with_capacity(64 * 1024, rd);
+        let hello = match tokio::time::timeout(self.handshake_timeout, read_frame(&mut rd)).await {
+            Err(_) => {
+                let reason = "no handshake within the time-out".to_string();
+                let _ = write_frame(&mut wr, &ServerFrame::Fatal { reason: reason.clone() }).await;
+                return Err(Error::Protocol(reason));
+            }
+            Ok(Err(e)) => {
+                let _ = write_frame(&mut wr, &ServerFrame::Fatal { reason: e.to_string() }).await;
+                return Err(e);
+            }
+            Ok(Ok(None)) => return Ok(()),
+            Ok(Ok(Some(f))) => f,
+        };
+        let name = match hello {
+            ClientFrame::Hello { protocol, version, client_name } => {
+                if protocol != PROTOCOL_NAME || version != PROTOCOL_VERSION {
+                    let reason = format!(
+                        "client speaks {protocol:?} version {version}; this server speaks {PROTOCOL_NAME:?} version {PROTOCOL_VERSION}"
+                    );
+                    write_frame(&mut wr, &ServerFrame::Refused { reason: reason.clone() }).await?;
+                    return Err(Error::Protocol(reason));
+                }
+                client_name
+            }
+            ClientFrame::Request(_) => {
+                let reason = "the first frame must be Hello".to_string();
+                write_frame(&mut wr, &ServerFrame::Refused { reason: reason.clone() }).await?;
+                return Err(Error::Protocol(reason));
+            }
+        };
+        let (kill_tx, mut kill_rx) = watch::channel(false);
+        if self.sim.send(SimMsg::Connect { client: self.id, name: name.clone(), kill: kill_tx }).is_err() {
+            write_frame(&mut wr, &ServerFrame::Shutdown).await?;
+            return Ok(());
+        }
+        info!(%name, peer = %self.peer, "handshake done");
+        write_frame(
+            &mut wr,
+            &ServerFrame::Welcome {
+                version: PROTOCOL_VERSION,
+                client_id: self.id,
+                scene: self.scene.clone(),
+                time_step: self.time_step,
+            },
+        )
+        .await?;
+        let result = self.serve_requests(&mut rd, &mut wr, &mut kill_rx).await;
+        let _ = self.sim.send(SimMsg::Disconnect { client: self.id });
+        result
+    }
+
+    async fn serve_requests(
+        &mut self,
+        rd: &mut BufReader<tokio::net::tcp::OwnedReadHalf>,
+        wr: &mut tokio::net::tcp::OwnedWriteHalf,
+        kill: &mut watch::Receiver<bool>,
+    ) -> Result<()> {
+        loop {
+            let frame = tokio::select! {
+                f = read_frame(rd) => f,
+                _ = kill.changed() => {
+                    let reason = "dropped by the server: no trigger within the client time-out".into();
+                    let _ = write_frame(wr, &ServerFrame::Fatal { reason }).await;
+                    return Ok(());
+                }
+                _ = self.stop.changed() => {
+                    let _ = write_frame(wr, &ServerFrame::Shutdown).await;
+                    return Ok(());
+                }
+            };
+            let request = match frame {
+                Ok(None) => return Ok(()),
+                Ok(Some(ClientFrame::Request(r))) => r,
+                Ok(Some(ClientFrame::Hello { .. })) => {
+                    let reason = "unexpected second Hello".to_string();
+                    let _ = write_frame(wr, &ServerFrame::Fatal { reason: reason.clone() }).await;
+                    return Err(Error::Protocol(reason));
+                }
+                Err(e) => {
+                    let _ = write_frame(wr, &ServerFrame::Fatal { reason: e.to_string() }).await;
+                    return Err(e);
+                }
+            };
+            let (tx, rx) = oneshot::channel();
+            if self.sim.send(SimMsg::Request { client: self.id, request, reply: tx }).is_err() {
+                let _ = write_frame(wr, &ServerFrame::Shutdown).await;
+                return Ok(());
+            }
+            let reply = tokio::select! {
+                r = rx => r.unwrap_or(ServerFrame::Shutdown),
+                _ = kill.changed() => ServerFrame::Fatal { reason: "dropped by the server: no trigger within the client time-out".into() },
+                _ = self.stop.changed() => ServerFrame::Shutdown,
+            };
+            let end = !matches!(reply, ServerFrame::Reply(_));
+            write_frame(wr, &reply).await?;
+            if end {
+                return Ok(());
+            }
+        }
+    }
+}
+
+/// A server running on its own threads, bound to a loopback port.
+#[derive(Debug)]
+pub struct EmbeddedServer {
+    addr: SocketAddr,
+    stop: Option<oneshot::Sender<()>>,
+    thread: Option<std::thread::JoinHandle<Result<()>>>,
+}
+
+impl EmbeddedServer {
+    /// Bind `127.0.0.1:0` and serve `config` on a background runtime.
+    pub fn start(config: ServerConfig) -> Result<EmbeddedServer> {
+        let std_listener = std::net::TcpListener::bind("127.0.0.1:0")?;
+        std_listener.set_nonblocking(true)?;
+        let addr = std_listener.local_addr()?;
+        let (stop_tx, stop_rx) = oneshot::channel::<()>();
+        let thread = std::thread::Builder::new().name("simx-server".into()).spawn(move || {
+            let rt = tokio::runtime::Builder::new_multi_thread()
+                .worker_threads(2)
+                .enable_all()
+                .build()?;
+            rt.block_on(async move {
+                let listener = TcpListener::from_std(std_listener)?;
+                run(listener, config, async {
+                    let _ = stop_rx.await;
+                })
+                .await
+            })
+        })?;
+        Ok(EmbeddedServer { addr, stop: Some(stop_tx), thread: Some(thread) })
+    }
+
+    /// The address clients connect to.
+    pub fn addr(&self) -> SocketAddr {
+        self.addr
+    }
+
+    /// Shut down and wait for the server threads.
+    pub fn stop(mut self) -> Result<()> {
+        self.shutdown()
+    }
+
+    fn shutdown(&mut self) -> Result<()> {
+        if let Some(s) = self.stop.take() {
+            let _ = s.send(());
+        }
+        match self.thread.take() {
+            Some(t) => t.join().unwrap_or_else(|_| Err(Error::NotAllowed("server thread panicked".into()))),
+            None => Ok(()),
+        }
+    }
+}
+
+impl Drop for EmbeddedServer {
+    fn drop(&mut self) {
+        let _ = self.shutdown();
+    }
+}

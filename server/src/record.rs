@@ -1,0 +1,229 @@
+//! Recording the commands the server applied, and replaying them headless.
+//!
+//! A record is a sequence of frames (the protocol codec): one
+//! [`RecordHeader`], then [`RecordEntry`] values in the order the server
+//! applied them. Replaying applies the same commands between the same steps
+//! and checks the digest after every step.
+
+use std::fs::File;
+use std::io::{BufReader, BufWriter, Write};
+use std::path::Path;
+use std::sync::Arc;
+
+use serde::{Deserialize, Serialize};
+use simx_protocol::{read_frame, write_frame};
+
+use crate::error::{Error, Result};
+use crate::world::World;
+
+/// A change to the world state, as the server applies it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum WorldCommand {
+    /// A joint target velocity, rad/s.
+    SetJointTargetVelocity {
+        /// Joint handle.
+        joint: i32,
+        /// Velocity, rad/s.
+        velocity: f64,
+    },
+    /// Set an integer signal.
+    SetIntSignal {
+        /// Name.
+        name: String,
+        /// Value.
+        value: i32,
+    },
+    /// Clear integer signals (empty name: all).
+    ClearIntSignal {
+        /// Name.
+        name: String,
+    },
+    /// Set a float signal.
+    SetFloatSignal {
+        /// Name.
+        name: String,
+        /// Value.
+        value: f64,
+    },
+    /// Clear float signals (empty name: all).
+    ClearFloatSignal {
+        /// Name.
+        name: String,
+    },
+    /// Set a string signal.
+    SetStringSignal {
+        /// Name.
+        name: String,
+        /// Value.
+        value: Vec<u8>,
+    },
+    /// Clear string signals (empty name: all).
+    ClearStringSignal {
+        /// Name.
+        name: String,
+    },
+    /// Stop: the world returns to the scene's initial state and seed.
+    Reset,
+}
+
+impl WorldCommand {
+    /// Apply to `world`.
+    pub fn apply(&self, world: &mut World) -> Result<()> {
+        let s = &mut world.signals;
+        match self {
+            WorldCommand::SetJointTargetVelocity { joint, velocity } => {
+                world.set_joint_target_velocity(*joint, *velocity)?
+            }
+            WorldCommand::SetIntSignal { name, value } => {
+                s.ints.insert(name.clone(), *value);
+            }
+            WorldCommand::ClearIntSignal { name } => clear(&mut s.ints, name),
+            WorldCommand::SetFloatSignal { name, value } => {
+                s.floats.insert(name.clone(), *value);
+            }
+            WorldCommand::ClearFloatSignal { name } => clear(&mut s.floats, name),
+            WorldCommand::SetStringSignal { name, value } => {
+                s.strings.insert(name.clone(), value.clone());
+            }
+            WorldCommand::ClearStringSignal { name } => clear(&mut s.strings, name),
+            WorldCommand::Reset => *world = World::new(world.scene().clone(), world.seed()),
+        }
+        Ok(())
+    }
+}
+
+fn clear<V>(map: &mut std::collections::BTreeMap<String, V>, name: &str) {
+    if name.is_empty() {
+        map.clear();
+    } else {
+        map.remove(name);
+    }
+}
+
+/// First frame of a record.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RecordHeader {
+    /// Format version.
+    pub version: u32,
+    /// The scene's TOML text.
+    pub scene_source: String,
+    /// The scene's name.
+    pub scene_name: String,
+    /// The world seed.
+    pub seed: u64,
+}
+
+/// One event of a record.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum RecordEntry {
+    /// A command applied between steps.
+    Apply {
+        /// Steps taken when it was applied.
+        step: u64,
+        /// The client that sent it.
+        client: u32,
+        /// The command.
+        command: WorldCommand,
+    },
+    /// One world step, with the digest after it.
+    Step {
+        /// Steps taken after it.
+        step: u64,
+        /// The digest after it.
+        digest: u64,
+    },
+}
+
+const RECORD_VERSION: u32 = 1;
+
+/// Writes a record as the server runs.
+#[derive(Debug)]
+pub struct Recorder {
+    out: BufWriter<File>,
+}
+
+impl Recorder {
+    /// Create the file and write its header.
+    pub fn create(path: &Path, world: &World) -> Result<Recorder> {
+        let mut out = BufWriter::new(File::create(path)?);
+        let header = RecordHeader {
+            version: RECORD_VERSION,
+            scene_source: world.scene().source.clone(),
+            scene_name: world.scene().name.clone(),
+            seed: world.seed(),
+        };
+        write_frame(&mut out, &header).map_err(|e| Error::Protocol(e.to_string()))?;
+        Ok(Recorder { out })
+    }
+
+    /// Append one entry.
+    pub fn write(&mut self, entry: &RecordEntry) -> Result<()> {
+        let bytes = simx_protocol::encode_frame(entry).map_err(|e| Error::Protocol(e.to_string()))?;
+        self.out.write_all(&bytes)?;
+        Ok(())
+    }
+
+    /// Flush buffered entries to the file.
+    pub fn flush(&mut self) -> Result<()> {
+        self.out.flush()?;
+        Ok(())
+    }
+}
+
+/// The outcome of a replay.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ReplayOutcome {
+    /// Every step's digest matched.
+    Ok {
+        /// Steps replayed.
+        steps: u64,
+    },
+    /// The first step whose digest differs.
+    Diverged {
+        /// The step.
+        step: u64,
+        /// Digest in the record.
+        recorded: u64,
+        /// Digest now.
+        replayed: u64,
+    },
+}
+
+/// Re-run a record headless and check every digest.
+pub fn replay(path: &Path) -> Result<ReplayOutcome> {
+    let mut input = BufReader::new(File::open(path)?);
+    let bad = |e: simx_protocol::ProtocolError| Error::Record(e.to_string());
+    let header: RecordHeader = read_frame(&mut input)
+        .map_err(bad)?
+        .ok_or_else(|| Error::Record("empty file".into()))?;
+    if header.version != RECORD_VERSION {
+        return Err(Error::Record(format!(
+            "record version {} (this server reads {RECORD_VERSION})",
+            header.version
+        )));
+    }
+    let scene = simx_scenes::parse_scene(&header.scene_source, &format!("{} (recorded)", header.scene_name))?;
+    let mut world = World::new(Arc::new(scene), header.seed);
+    let mut steps = 0;
+    while let Some(entry) = read_frame::<RecordEntry, _>(&mut input).map_err(bad)? {
+        match entry {
+            RecordEntry::Apply { command, .. } => {
+                // A command the live server refused was not recorded; one that fails here is a divergence too.
+                command.apply(&mut world)?;
+            }
+            RecordEntry::Step { step, digest } => {
+                world.step();
+                steps += 1;
+                let now = world.digest();
+                if world.steps() != step || now != digest {
+                    return Ok(ReplayOutcome::Diverged {
+                        step,
+                        recorded: digest,
+                        replayed: now,
+                    });
+                }
+            }
+        }
+    }
+    Ok(ReplayOutcome::Ok { steps })
+}

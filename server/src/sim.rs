@@ -1,0 +1,619 @@
+//! The simulation thread: the one owner of the [`World`].
+//!
+//! Connection tasks send [`SimMsg`]s over a channel and await a oneshot
+//! reply; nothing else touches the world, so no lock is ever held across an
+//! await. The thread steps the world according to the pacing mode and the
+//! lockstep barrier, executes every command of a request against the same
+//! state, and attaches fresh stream values to replies.
+
+use std::collections::BTreeMap;
+use std::sync::mpsc::{Receiver, RecvTimeoutError, TryRecvError};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use simx_protocol::{
+    Call, CallResult, Command, HokuyoScan, Reply, ReplyHeader, Request, ServerFrame, Value, WireMode,
+};
+use simx_scenes::Scene;
+use tokio::sync::{oneshot, watch};
+use tracing::{debug, info, warn};
+
+use crate::error::{Error, Result};
+use crate::record::{RecordEntry, Recorder, WorldCommand};
+use crate::world::frames::{euler_of, position_of};
+use crate::world::World;
+
+/// How the simulation advances when no client is in synchronous mode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Pacing {
+    /// One step per time step of wall time, as V-REP's real-time mode.
+    RealTime,
+    /// Steps back to back, as fast as possible.
+    Fast,
+    /// A step only on a trigger.
+    Sync,
+}
+
+/// When synchronous clients step the world.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SyncRule {
+    /// When every synchronous client has triggered (a barrier).
+    All,
+    /// On any trigger (the legacy V-REP rule).
+    Any,
+}
+
+/// Everything the simulation thread needs to start.
+#[derive(Debug, Clone)]
+pub struct SimConfig {
+    /// The scene.
+    pub scene: Arc<Scene>,
+    /// World seed.
+    pub seed: u64,
+    /// Pacing without synchronous clients.
+    pub pacing: Pacing,
+    /// Lockstep rule.
+    pub sync_rule: SyncRule,
+    /// A synchronous client that has not triggered for this long while others
+    /// wait at the barrier is dropped.
+    pub client_timeout: Duration,
+    /// Start with the simulation running (as if a client had called start).
+    pub autostart: bool,
+    /// Record applied commands to this file.
+    pub record: Option<std::path::PathBuf>,
+}
+
+/// A message to the simulation thread.
+#[derive(Debug)]
+pub enum SimMsg {
+    /// A client finished its handshake.
+    Connect {
+        /// Its id.
+        client: u32,
+        /// Its name.
+        name: String,
+        /// Set to true to make the connection task close the connection.
+        kill: watch::Sender<bool>,
+    },
+    /// A request to execute.
+    Request {
+        /// Sender.
+        client: u32,
+        /// The request.
+        request: Request,
+        /// Where the answer goes.
+        reply: oneshot::Sender<ServerFrame>,
+    },
+    /// A client left.
+    Disconnect {
+        /// Its id.
+        client: u32,
+    },
+    /// Stop the thread, answering every pending call with a shutdown frame.
+    Shutdown,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum RunState {
+    Stopped,
+    Running,
+    Paused,
+}
+
+struct Pending {
+    seq: u64,
+    trigger_index: usize,
+    results: Vec<CallResult>,
+    reply: oneshot::Sender<ServerFrame>,
+}
+
+struct ClientState {
+    name: String,
+    synchronous: bool,
+    pending: Option<Pending>,
+    streams: Vec<Call>,
+    streams_sent_step: Option<(u64, u64)>,
+    last_activity: Instant,
+    kill: watch::Sender<bool>,
+}
+
+/// The simulation state owned by the thread.
+struct Sim {
+    config: SimConfig,
+    world: World,
+    state: RunState,
+    /// Incremented on every reset, so stream freshness survives step counts going back to 0.
+    epoch: u64,
+    clients: BTreeMap<u32, ClientState>,
+    claims: BTreeMap<usize, u32>,
+    digest: Option<u64>,
+    recorder: Option<Recorder>,
+    next_free_step: Instant,
+}
+
+/// Run the simulation thread until [`SimMsg::Shutdown`] or until every sender is gone.
+pub fn run_sim(config: SimConfig, rx: Receiver<SimMsg>) -> Result<()> {
+    let world = World::new(config.scene.clone(), config.seed);
+    let recorder = match &config.record {
+        Some(path) => Some(Recorder::create(path, &world)?),
+        None => None,
+    };
+    let mut sim = Sim {
+        state: if config.autostart { RunState::Running } else { RunState::Stopped },
+        world,
+        epoch: 0,
+        clients: BTreeMap::new(),
+        claims: BTreeMap::new(),
+        digest: None,
+        recorder,
+        next_free_step: Instant::now(),
+        config,
+    };
+    loop {
+        let msg = if sim.free_running() && sim.config.pacing == Pacing::Fast {
+            match rx.try_recv() {
+                Ok(m) => Some(m),
+                Err(TryRecvError::Empty) => None,
+                Err(TryRecvError::Disconnected) => break,
+            }
+        } else {
+            let wait = sim.next_deadline().map(|d| d.saturating_duration_since(Instant::now()));
+            match wait {
+                Some(w) => match rx.recv_timeout(w) {
+                    Ok(m) => Some(m),
+                    Err(RecvTimeoutError::Timeout) => None,
+                    Err(RecvTimeoutError::Disconnected) => break,
+                },
+                None => match rx.recv() {
+                    Ok(m) => Some(m),
+                    Err(_) => break,
+                },
+            }
+        };
+        match msg {
+            Some(SimMsg::Shutdown) => break,
+            Some(m) => sim.handle(m),
+            None => {}
+        }
+        sim.advance();
+    }
+    sim.shutdown();
+    Ok(())
+}
+
+impl Sim {
+    fn any_synchronous(&self) -> bool {
+        self.clients.values().any(|c| c.synchronous)
+    }
+
+    fn free_running(&self) -> bool {
+        self.state == RunState::Running && !self.any_synchronous() && self.config.pacing != Pacing::Sync
+    }
+
+    fn next_deadline(&self) -> Option<Instant> {
+        let mut deadline = None;
+        if self.free_running() && self.config.pacing == Pacing::RealTime {
+            deadline = Some(self.next_free_step);
+        }
+        if self.clients.values().any(|c| c.pending.is_some()) {
+            let stall = Instant::now() + Duration::from_millis(100).min(self.config.client_timeout);
+            deadline = Some(deadline.map_or(stall, |d: Instant| d.min(stall)));
+        }
+        deadline
+    }
+
+    fn handle(&mut self, msg: SimMsg) {
+        match msg {
+            SimMsg::Connect { client, name, kill } => {
+                info!(client, %name, "client connected");
+                self.clients.insert(
+                    client,
+                    ClientState {
+                        name,
+                        synchronous: false,
+                        pending: None,
+                        streams: Vec::new(),
+                        streams_sent_step: None,
+                        last_activity: Instant::now(),
+                        kill,
+                    },
+                );
+            }
+            SimMsg::Request { client, request, reply } => self.request(client, request, reply),
+            SimMsg::Disconnect { client } => self.remove_client(client, "disconnected"),
+            SimMsg::Shutdown => {}
+        }
+    }
+
+    fn remove_client(&mut self, client: u32, why: &str) {
+        if let Some(c) = self.clients.remove(&client) {
+            info!(client, name = %c.name, why, "client left");
+            let _ = c.kill.send(true);
+        }
+        self.claims.retain(|_, owner| *owner != client);
+    }
+
+    fn request(&mut self, client: u32, request: Request, reply: oneshot::Sender<ServerFrame>) {
+        let Some(state) = self.clients.get_mut(&client) else {
+            let _ = reply.send(ServerFrame::Fatal { reason: "unknown client".into() });
+            return;
+        };
+        state.last_activity = Instant::now();
+        if state.pending.is_some() {
+            let _ = reply.send(ServerFrame::Fatal {
+                reason: "a request arrived while a trigger was pending".into(),
+            });
+            return;
+        }
+        let mut results = Vec::with_capacity(request.commands.len());
+        let mut trigger_index = None;
+        for (i, cmd) in request.commands.iter().enumerate() {
+            let (res, trig) = self.execute(client, cmd);
+            if trig {
+                trigger_index = Some(i);
+            }
+            results.push(res);
+        }
+        if let Some(trigger_index) = trigger_index {
+            if let Some(state) = self.clients.get_mut(&client) {
+                state.pending = Some(Pending { seq: request.seq, trigger_index, results, reply });
+            }
+        } else {
+            let frame = self.make_reply(client, request.seq, results);
+            let _ = reply.send(frame);
+        }
+    }
+
+    /// Execute one command; the flag is true if it is an accepted trigger.
+    fn execute(&mut self, client: u32, cmd: &Command) -> (CallResult, bool) {
+        match cmd.mode {
+            WireMode::Discontinue => {
+                if let Some(c) = self.clients.get_mut(&client) {
+                    let key = cmd.call.key();
+                    c.streams.retain(|s| s.key() != key);
+                }
+                return (CallResult::Ok(Value::None), false);
+            }
+            WireMode::Stream => {
+                if !cmd.call.is_streamable() {
+                    return (CallResult::Err(format!("{:?} cannot be streamed", cmd.call.key().kind)), false);
+                }
+                if let Some(c) = self.clients.get_mut(&client) {
+                    let key = cmd.call.key();
+                    c.streams.retain(|s| s.key() != key);
+                    c.streams.push(cmd.call.clone());
+                }
+            }
+            WireMode::Once => {}
+        }
+        if matches!(cmd.call, Call::SynchronousTrigger) {
+            return match self.trigger(client) {
+                Ok(()) => (CallResult::Ok(Value::None), true),
+                Err(e) => (CallResult::Err(e), false),
+            };
+        }
+        match self.call(client, &cmd.call) {
+            Ok(v) => (CallResult::Ok(v), false),
+            Err(e) => (CallResult::Err(e.to_string()), false),
+        }
+    }
+
+    fn trigger(&mut self, client: u32) -> std::result::Result<(), String> {
+        let synchronous = self.clients.get(&client).is_some_and(|c| c.synchronous);
+        if !synchronous {
+            return Err("synchronous mode is not enabled for this client: call synchronous(true) first".into());
+        }
+        match self.state {
+            RunState::Running => Ok(()),
+            RunState::Paused => Err("the simulation is paused".into()),
+            RunState::Stopped => Err("the simulation is not running: call start_simulation first".into()),
+        }
+    }
+
+    fn apply(&mut self, client: u32, command: WorldCommand) -> Result<Value> {
+        command.apply(&mut self.world)?;
+        self.digest = None;
+        if let Some(rec) = &mut self.recorder {
+            rec.write(&RecordEntry::Apply { step: self.world.steps(), client, command })?;
+        }
+        Ok(Value::None)
+    }
+
+    fn check_claim(&self, client: u32, handle: i32) -> Result<()> {
+        if let Some(robot) = self.world.robot_of(handle)? {
+            if let Some(&owner) = self.claims.get(&robot) {
+                if owner != client {
+                    return Err(Error::Claimed {
+                        robot: self.world.scene().robots[robot].name.clone(),
+                        owner,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn robot_for(&self, handle: i32) -> Result<usize> {
+        self.world.robot_of(handle)?.ok_or_else(|| Error::WrongKind {
+            handle,
+            name: self.world.objects()[handle as usize].name.clone(),
+            expected: "a robot or a robot part",
+        })
+    }
+
+    fn call(&mut self, client: u32, call: &Call) -> Result<Value> {
+        let w = &self.world;
+        Ok(match call {
+            Call::GetObjectHandle { name } => Value::Handle(w.handle_of(name)?),
+            Call::GetObjectPosition { object, relative_to } => {
+                Value::Vec3(position_of(&w.relative_frame(*object, *relative_to)?))
+            }
+            Call::GetObjectOrientation { object, relative_to } => {
+                Value::Vec3(euler_of(&w.relative_frame(*object, *relative_to)?))
+            }
+            Call::SetJointTargetVelocity { joint, velocity } => {
+                self.check_claim(client, *joint)?;
+                return self.apply(client, WorldCommand::SetJointTargetVelocity { joint: *joint, velocity: *velocity });
+            }
+            Call::GetJointPosition { joint } => Value::Float(w.joint_position(*joint)?),
+            Call::ReadVisionSensor { sensor } => {
+                let (robot, k) = w.hokuyo_sensor(*sensor)?;
+                vision_packets(&w.sensor_points(robot, k)?, w.beam_fan().range)
+            }
+            Call::ReadHokuyo { sensor } => {
+                let robot = self.robot_for(*sensor)?;
+                let scan = w.robots()[robot]
+                    .scan
+                    .as_ref()
+                    .ok_or_else(|| Error::NoSensorData(w.scene().robots[robot].name.clone()))?;
+                Value::Hokuyo(HokuyoScan {
+                    step: scan.step,
+                    origin: scan.origin,
+                    ranges: scan.ranges.clone(),
+                    points: w.scan_points_world(robot).unwrap_or_default(),
+                    range_max: w.beam_fan().range,
+                })
+            }
+            Call::GetIntegerSignal { name } => Value::Int(*w.signals.ints.get(name).ok_or_else(|| Error::NoSignal {
+                kind: "integer",
+                name: name.clone(),
+            })?),
+            Call::GetFloatSignal { name } => Value::Float(*w.signals.floats.get(name).ok_or_else(|| Error::NoSignal {
+                kind: "float",
+                name: name.clone(),
+            })?),
+            Call::GetStringSignal { name } => {
+                Value::Bytes(w.signals.strings.get(name).cloned().ok_or_else(|| Error::NoSignal {
+                    kind: "string",
+                    name: name.clone(),
+                })?)
+            }
+            Call::SetIntegerSignal { name, value } => {
+                return self.apply(client, WorldCommand::SetIntSignal { name: name.clone(), value: *value })
+            }
+            Call::ClearIntegerSignal { name } => return self.apply(client, WorldCommand::ClearIntSignal { name: name.clone() }),
+            Call::SetFloatSignal { name, value } => {
+                if !value.is_finite() {
+                    return Err(Error::NotFinite { what: "float signal", value: *value });
+                }
+                return self.apply(client, WorldCommand::SetFloatSignal { name: name.clone(), value: *value });
+            }
+            Call::ClearFloatSignal { name } => return self.apply(client, WorldCommand::ClearFloatSignal { name: name.clone() }),
+            Call::SetStringSignal { name, value } => {
+                return self.apply(client, WorldCommand::SetStringSignal { name: name.clone(), value: value.clone() })
+            }
+            Call::ClearStringSignal { name } => return self.apply(client, WorldCommand::ClearStringSignal { name: name.clone() }),
+            Call::StartSimulation => {
+                if self.state != RunState::Running {
+                    self.state = RunState::Running;
+                    self.next_free_step = Instant::now();
+                }
+                Value::None
+            }
+            Call::PauseSimulation => {
+                if self.state == RunState::Stopped {
+                    return Err(Error::NotAllowed("cannot pause: the simulation is not running".into()));
+                }
+                self.state = RunState::Paused;
+                Value::None
+            }
+            Call::StopSimulation => {
+                self.state = RunState::Stopped;
+                self.epoch += 1;
+                self.fail_pending("the simulation was stopped");
+                return self.apply(client, WorldCommand::Reset);
+            }
+            Call::Synchronous { enable } => {
+                if let Some(c) = self.clients.get_mut(&client) {
+                    c.synchronous = *enable;
+                }
+                Value::None
+            }
+            Call::SynchronousTrigger => unreachable!("handled in execute"),
+            Call::Ping => Value::None,
+            Call::GetDigest => Value::Digest { step: self.world.steps(), digest: self.digest() },
+            Call::ClaimRobot { robot } => {
+                let r = self.robot_for(*robot)?;
+                match self.claims.get(&r) {
+                    Some(&owner) if owner != client => {
+                        return Err(Error::Claimed { robot: self.world.scene().robots[r].name.clone(), owner })
+                    }
+                    _ => {
+                        self.claims.insert(r, client);
+                    }
+                }
+                Value::None
+            }
+            Call::GetCollisionCount { robot } => {
+                let r = self.robot_for(*robot)?;
+                Value::Int(self.world.robots()[r].collisions.min(i32::MAX as u64) as i32)
+            }
+            Call::ReleaseRobot { robot } => {
+                let r = self.robot_for(*robot)?;
+                if self.claims.get(&r) == Some(&client) {
+                    self.claims.remove(&r);
+                }
+                Value::None
+            }
+        })
+    }
+
+    fn digest(&mut self) -> u64 {
+        *self.digest.get_or_insert_with(|| self.world.digest())
+    }
+
+    fn header(&mut self) -> ReplyHeader {
+        let state = match self.state {
+            RunState::Stopped => 0,
+            RunState::Running => 1,
+            RunState::Paused => 3,
+        };
+        ReplyHeader {
+            step: self.world.steps(),
+            sim_time_ms: (self.world.time() * 1000.0).round() as u64,
+            server_state: state,
+            digest: self.digest(),
+        }
+    }
+
+    fn make_reply(&mut self, client: u32, seq: u64, results: Vec<CallResult>) -> ServerFrame {
+        let header = self.header();
+        let now = (self.epoch, self.world.steps());
+        let mut streams = Vec::new();
+        if let Some(c) = self.clients.get(&client) {
+            if c.streams_sent_step != Some(now) && !c.streams.is_empty() {
+                let calls = c.streams.clone();
+                for call in calls {
+                    let res = match self.call(client, &call) {
+                        Ok(v) => CallResult::Ok(v),
+                        Err(e) => CallResult::Err(e.to_string()),
+                    };
+                    streams.push((call, res));
+                }
+            }
+        }
+        if let Some(c) = self.clients.get_mut(&client) {
+            c.streams_sent_step = Some(now);
+        }
+        ServerFrame::Reply(Reply { seq, header, results, streams })
+    }
+
+    fn fail_pending(&mut self, why: &str) {
+        let ids: Vec<u32> = self.clients.iter().filter(|(_, c)| c.pending.is_some()).map(|(id, _)| *id).collect();
+        for id in ids {
+            if let Some(mut p) = self.clients.get_mut(&id).and_then(|c| c.pending.take()) {
+                p.results[p.trigger_index] = CallResult::Err(why.to_string());
+                let frame = self.make_reply(id, p.seq, p.results);
+                let _ = p.reply.send(frame);
+            }
+        }
+    }
+
+    /// Step as the pacing and the barrier allow, and answer the triggers a step released.
+    fn advance(&mut self) {
+        if self.state != RunState::Running {
+            return;
+        }
+        if self.any_synchronous() {
+            self.drop_stalled();
+            let sync: Vec<&ClientState> = self.clients.values().filter(|c| c.synchronous).collect();
+            let waiting = sync.iter().filter(|c| c.pending.is_some()).count();
+            let ready = match self.config.sync_rule {
+                SyncRule::All => !sync.is_empty() && waiting == sync.len(),
+                SyncRule::Any => waiting > 0,
+            };
+            if ready {
+                self.step();
+                let ids: Vec<u32> = self.clients.iter().filter(|(_, c)| c.pending.is_some()).map(|(id, _)| *id).collect();
+                for id in ids {
+                    if let Some(p) = self.clients.get_mut(&id).and_then(|c| c.pending.take()) {
+                        let frame = self.make_reply(id, p.seq, p.results);
+                        let _ = p.reply.send(frame);
+                    }
+                }
+            }
+            return;
+        }
+        match self.config.pacing {
+            Pacing::Sync => {}
+            Pacing::Fast => self.step(),
+            Pacing::RealTime => {
+                let now = Instant::now();
+                if now >= self.next_free_step {
+                    self.step();
+                    let dt = Duration::from_secs_f64(self.world.time_step());
+                    self.next_free_step += dt;
+                    if self.next_free_step < now {
+                        // Fell behind by more than a step: do not try to catch up in a burst.
+                        self.next_free_step = now + dt;
+                    }
+                }
+            }
+        }
+    }
+
+    fn drop_stalled(&mut self) {
+        let timeout = self.config.client_timeout;
+        if !self.clients.values().any(|c| c.pending.is_some()) {
+            return;
+        }
+        let stalled: Vec<u32> = self
+            .clients
+            .iter()
+            .filter(|(_, c)| c.synchronous && c.pending.is_none() && c.last_activity.elapsed() > timeout)
+            .map(|(id, _)| *id)
+            .collect();
+        for id in stalled {
+            warn!(client = id, "synchronous client did not trigger within the time-out: dropping it");
+            self.remove_client(id, "timed out at the barrier");
+        }
+    }
+
+    fn step(&mut self) {
+        self.world.step();
+        let digest = self.world.digest();
+        self.digest = Some(digest);
+        if let Some(rec) = &mut self.recorder {
+            if let Err(e) = rec.write(&RecordEntry::Step { step: self.world.steps(), digest }) {
+                warn!(error = %e, "recording failed; recording stops");
+                self.recorder = None;
+            }
+        }
+        debug!(step = self.world.steps(), "stepped");
+    }
+
+    fn shutdown(&mut self) {
+        for c in self.clients.values_mut() {
+            if let Some(p) = c.pending.take() {
+                let _ = p.reply.send(ServerFrame::Shutdown);
+            }
+        }
+        if let Some(rec) = &mut self.recorder {
+            if let Err(e) = rec.flush() {
+                warn!(error = %e, "could not flush the record file");
+            }
+        }
+    }
+}
+
+/// The two auxiliary packets of `simxReadVisionSensor` for one fastHokuyo
+/// sensor: 15 default values (min, max, mean of intensity, r, g, b, depth),
+/// then width, height and (x, y, z, distance) per point (youbot-hokuyo.md §5.4).
+fn vision_packets(points: &[[f64; 4]], range: f64) -> Value {
+    let depths: Vec<f64> = points.iter().map(|p| p[2] / range).collect();
+    let min = depths.iter().copied().fold(f64::INFINITY, f64::min);
+    let max = depths.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let mean = depths.iter().sum::<f64>() / depths.len().max(1) as f64;
+    let mut first = vec![0f32; 15];
+    first[4] = min as f32;
+    first[9] = max as f32;
+    first[14] = mean as f32;
+    let mut second = Vec::with_capacity(2 + 4 * points.len());
+    second.push(points.len() as f32);
+    second.push(1.0);
+    for p in points {
+        second.extend(p.iter().map(|v| *v as f32));
+    }
+    let detection = points.iter().any(|p| p[3] < range * 0.99998);
+    Value::Vision { detection, packets: vec![first, second] }
+}
