@@ -20,7 +20,9 @@ use crate::error::{ClientError, Result};
 use crate::mapping::{Cell, OccupancyGrid};
 use crate::planning::{grid_frontiers, randi, thesis_candidates, thesis_mesh, Prm};
 use crate::remote::Simx;
-use crate::trs::{transform, vrchk, youbot_drive, youbot_hokuyo, youbot_hokuyo_init, youbot_init, YoubotHandles};
+use crate::trs::{
+    transform, vrchk, youbot_drive, youbot_hokuyo, youbot_hokuyo_init, youbot_init, YoubotHandles,
+};
 
 /// How targets are chosen.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -217,7 +219,12 @@ pub fn coverage(map: &OccupancyGrid, reachable: &[bool]) -> f64 {
     if total == 0 {
         return 0.0;
     }
-    let covered = map.cells().iter().zip(reachable).filter(|(c, r)| **r && **c == Cell::Free).count();
+    let covered = map
+        .cells()
+        .iter()
+        .zip(reachable)
+        .filter(|(c, r)| **r && **c == Cell::Free)
+        .count();
     covered as f64 / total as f64
 }
 
@@ -237,7 +244,8 @@ pub fn map_error(map: &OccupancyGrid, truth: &GroundTruth) -> f64 {
                 continue;
             }
             known += 1;
-            let occupied = truth.spec == spec && truth.occupied[spec.index(c, r)] || truth.clearance(p) <= 0.0;
+            let occupied =
+                truth.spec == spec && truth.occupied[spec.index(c, r)] || truth.clearance(p) <= 0.0;
             if occupied != (cell == Cell::Occupied) {
                 wrong += 1;
             }
@@ -251,7 +259,11 @@ pub fn map_error(map: &OccupancyGrid, truth: &GroundTruth) -> f64 {
 }
 
 /// Ground truth and reachable free cells of `scene` for robot `robot` on `spec`.
-pub fn ground_truth(scene: &Scene, robot: &str, spec: GridSpec) -> Option<(GroundTruth, Vec<bool>)> {
+pub fn ground_truth(
+    scene: &Scene,
+    robot: &str,
+    spec: GridSpec,
+) -> Option<(GroundTruth, Vec<bool>)> {
     let r = scene.robots.iter().find(|r| r.name == robot)?;
     let truth = GroundTruth::rasterise(scene, spec);
     let reach = truth.reachable_free([r.start.x, r.start.y]);
@@ -261,12 +273,24 @@ pub fn ground_truth(scene: &Scene, robot: &str, spec: GridSpec) -> Option<(Groun
 /// Run the thesis loop on `simx` (already connected) until it ends.
 pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
     let wall = Instant::now();
-    let suffix = cfg.robot.find('#').map_or("", |i| &cfg.robot[i..]).to_string();
+    let suffix = cfg
+        .robot
+        .find('#')
+        .map_or("", |i| &cfg.robot[i..])
+        .to_string();
     let (rc, robot_handle) = simx.get_object_handle(&cfg.robot, OpMode::OneshotWait);
     if !rc.is_ok() {
-        return Err(ClientError::Invalid(format!("no robot named {:?} in the scene {:?}", cfg.robot, simx.scene_name())));
+        return Err(ClientError::Invalid(format!(
+            "no robot named {:?} in the scene {:?}",
+            cfg.robot,
+            simx.scene_name()
+        )));
     }
-    vrchk(simx.start_simulation(OpMode::OneshotWait), false, "simxStartSimulation")?;
+    vrchk(
+        simx.start_simulation(OpMode::OneshotWait),
+        false,
+        "simxStartSimulation",
+    )?;
     let mut h: YoubotHandles = youbot_init(simx, &suffix)?;
     h = youbot_hokuyo_init(simx, h)?;
     vrchk(simx.synchronous(true), false, "simxSynchronous")?;
@@ -317,7 +341,9 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
     };
     let finished = 'run: loop {
         if simx.get_connection_id() == -1 {
-            return Err(ClientError::Disconnected(simx.lost_reason().unwrap_or("lost").to_string()));
+            return Err(ClientError::Disconnected(
+                simx.lost_reason().unwrap_or("lost").to_string(),
+            ));
         }
         let sim_time = out.steps as f64 * dt;
         if sim_time >= cfg.max_sim_time {
@@ -346,7 +372,9 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
             }
             if scan_stage == 1 {
                 rot_vel = angdiff(temp_angle1, yaw);
-                if angdiff(temp_angle1, yaw).abs() < cfg.heading_tolerance && angdiff(prev_ori, yaw).abs() < cfg.settle_tolerance {
+                if angdiff(temp_angle1, yaw).abs() < cfg.heading_tolerance
+                    && angdiff(prev_ori, yaw).abs() < cfg.settle_tolerance
+                {
                     rot_vel = 0.0;
                     temp_angle2 = yaw + std::f64::consts::PI;
                     scan_stage = 2;
@@ -355,7 +383,9 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
             }
             if scan_stage == 2 {
                 rot_vel = angdiff(temp_angle2, yaw);
-                if angdiff(temp_angle2, yaw).abs() < cfg.heading_tolerance && angdiff(prev_ori, yaw).abs() < cfg.settle_tolerance {
+                if angdiff(temp_angle2, yaw).abs() < cfg.heading_tolerance
+                    && angdiff(prev_ori, yaw).abs() < cfg.settle_tolerance
+                {
                     rot_vel = 0.0;
                     stage = Stage::Target;
                     scan_stage = 3;
@@ -405,10 +435,23 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
             if cfg.frontier == FrontierRule::Grid {
                 clear_around(&mut plan_map, &map, pos, cfg.plan_inflation);
             }
-            let prm = Prm::build(&plan_map, cfg.prm_nodes, cfg.prm_connection_distance, &mut rng);
+            let prm = Prm::build(
+                &plan_map,
+                cfg.prm_nodes,
+                cfg.prm_connection_distance,
+                &mut rng,
+            );
             let found = prm.find_path(&plan_map, pos, target);
             if let Some(dir) = &cfg.plot_dir {
-                crate::output::plot_plan(dir, out.plans, &map, &prm, found.as_ref().ok().and_then(|p| p.as_deref()), pos, target)?;
+                crate::output::plot_plan(
+                    dir,
+                    out.plans,
+                    &map,
+                    &prm,
+                    found.as_ref().ok().and_then(|p| p.as_deref()),
+                    pos,
+                    target,
+                )?;
             }
             match found {
                 Ok(Some(p)) => {
@@ -447,7 +490,9 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
             pos = [p[0], p[1]];
             yaw = e[2];
             rot_vel = angdiff(theta, yaw);
-            if angdiff(theta, yaw).abs() < cfg.heading_tolerance && angdiff(prev_ori, yaw).abs() < cfg.settle_tolerance {
+            if angdiff(theta, yaw).abs() < cfg.heading_tolerance
+                && angdiff(prev_ori, yaw).abs() < cfg.settle_tolerance
+            {
                 rot_vel = 0.0;
                 stage = Stage::Forward;
             }
@@ -462,8 +507,16 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
             theta = (w[1] - pos[1]).atan2(w[0] - pos[0]) + std::f64::consts::FRAC_PI_2;
             rot_vel = angdiff(theta, yaw);
             let d = pdist(pos, w);
-            let turn = if cfg.heading_check_abs { rot_vel.abs() } else { rot_vel };
-            forw_back_vel = if 100.0 * turn < cfg.forward_gain * d { -cfg.forward_gain * d } else { 0.0 };
+            let turn = if cfg.heading_check_abs {
+                rot_vel.abs()
+            } else {
+                rot_vel
+            };
+            forw_back_vel = if 100.0 * turn < cfg.forward_gain * d {
+                -cfg.forward_gain * d
+            } else {
+                0.0
+            };
             if path_stage + 3 == path.len() {
                 if forw_back_vel.abs() < 0.001 {
                     forw_back_vel = 0.0;
@@ -480,7 +533,9 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
         h = youbot_drive(simx, h, forw_back_vel, left_right_vel, rot_vel)?;
         let rc = simx.synchronous_trigger();
         if simx.get_connection_id() == -1 {
-            return Err(ClientError::Disconnected(simx.lost_reason().unwrap_or("lost").to_string()));
+            return Err(ClientError::Disconnected(
+                simx.lost_reason().unwrap_or("lost").to_string(),
+            ));
         }
         vrchk(rc, false, "simxSynchronousTrigger")?;
         out.steps += 1;
@@ -489,11 +544,17 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
             if let Some(l) = last {
                 out.path_length_m += pdist(l, [p[0], p[1]]);
             }
-            out.trajectory.push(TrajectoryPoint { t: out.steps as f64 * dt, x: p[0], y: p[1], yaw: e[2] });
+            out.trajectory.push(TrajectoryPoint {
+                t: out.steps as f64 * dt,
+                x: p[0],
+                y: p[1],
+                yaw: e[2],
+            });
         }
         if let Some((_, reach)) = &cfg.truth {
             if out.steps % 20 == 0 {
-                out.coverage_curve.push((out.steps as f64 * dt, coverage(&map, reach)));
+                out.coverage_curve
+                    .push((out.steps as f64 * dt, coverage(&map, reach)));
             }
         }
         if cfg.progress {
@@ -504,9 +565,17 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
                 let rtf = t / wall.elapsed().as_secs_f64().max(1e-9);
                 let cov_text = cov.map_or("-".to_string(), |c| format!("{:.1}%", 100.0 * c));
                 if tty {
-                    eprint!("\r{}: explored {cov_text} | sim {t:.1} s | {rtf:.0}x real time | {:<10}", cfg.robot, stage.name());
+                    eprint!(
+                        "\r{}: explored {cov_text} | sim {t:.1} s | {rtf:.0}x real time | {:<10}",
+                        cfg.robot,
+                        stage.name()
+                    );
                 } else {
-                    eprintln!("{}: stage {} | explored {cov_text} | sim {t:.1} s | {rtf:.0}x real time", cfg.robot, stage.name());
+                    eprintln!(
+                        "{}: stage {} | explored {cov_text} | sim {t:.1} s | {rtf:.0}x real time",
+                        cfg.robot,
+                        stage.name()
+                    );
                 }
                 last_progress = Instant::now();
             }
@@ -525,7 +594,8 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
     out.sim_time_s = out.steps as f64 * dt;
     out.wall_time_s = wall.elapsed().as_secs_f64();
     if let Some((_, reach)) = &cfg.truth {
-        out.coverage_curve.push((out.sim_time_s, coverage(&out.map, reach)));
+        out.coverage_curve
+            .push((out.sim_time_s, coverage(&out.map, reach)));
     }
     Ok(out)
 }
@@ -535,7 +605,9 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
 /// band can still plan its way out (grid mode only).
 fn clear_around(plan: &mut OccupancyGrid, raw: &OccupancyGrid, pos: Vec2, radius: f64) {
     let spec = plan.spec;
-    let Some((c0, r0)) = spec.cell_of(pos) else { return };
+    let Some((c0, r0)) = spec.cell_of(pos) else {
+        return;
+    };
     let n = (radius * spec.resolution).ceil() as i64;
     for dr in -n..=n {
         for dc in -n..=n {
@@ -544,7 +616,9 @@ fn clear_around(plan: &mut OccupancyGrid, raw: &OccupancyGrid, pos: Vec2, radius
                 continue;
             }
             let (c, r) = (c as usize, r as usize);
-            if pdist(spec.cell_center(c, r), pos) <= radius * 0.5 + 0.1 && raw.get(c, r) == Cell::Free {
+            if pdist(spec.cell_center(c, r), pos) <= radius * 0.5 + 0.1
+                && raw.get(c, r) == Cell::Free
+            {
                 plan.set_cell(c, r, Cell::Free);
             }
         }
@@ -554,7 +628,13 @@ fn clear_around(plan: &mut OccupancyGrid, raw: &OccupancyGrid, pos: Vec2, radius
 /// Grid mode: breadth-first over cells free in the plan-inflated map, from
 /// the robot, to the first cell within 0.5 m of a frontier cluster that is
 /// not near an earlier failed target.
-fn grid_target(map: &OccupancyGrid, _target_map: &OccupancyGrid, cfg: &ExploreConfig, pos: Vec2, blacklist: &[Vec2]) -> Option<Vec2> {
+fn grid_target(
+    map: &OccupancyGrid,
+    _target_map: &OccupancyGrid,
+    cfg: &ExploreConfig,
+    pos: Vec2,
+    blacklist: &[Vec2],
+) -> Option<Vec2> {
     let spec = map.spec;
     let clusters = grid_frontiers(map, 3);
     if clusters.is_empty() {
@@ -585,7 +665,10 @@ fn grid_target(map: &OccupancyGrid, _target_map: &OccupancyGrid, cfg: &ExploreCo
     seen[spec.index(c0, r0)] = true;
     while let Some((c, r)) = queue.pop_front() {
         let p = spec.cell_center(c, r);
-        if near[spec.index(c, r)] && pdist(p, pos) > 0.3 && !blacklist.iter().any(|b| pdist(*b, p) < 0.5) {
+        if near[spec.index(c, r)]
+            && pdist(p, pos) > 0.3
+            && !blacklist.iter().any(|b| pdist(*b, p) < 0.5)
+        {
             return Some(p);
         }
         for (dc, dr) in [(1i64, 0i64), (-1, 0), (0, 1), (0, -1)] {

@@ -44,7 +44,10 @@ pub struct OccupancyGrid {
 impl OccupancyGrid {
     /// An all-unknown grid.
     pub fn new(spec: GridSpec) -> OccupancyGrid {
-        OccupancyGrid { spec, cells: vec![Cell::Unknown; spec.len()] }
+        OccupancyGrid {
+            spec,
+            cells: vec![Cell::Unknown; spec.len()],
+        }
     }
 
     /// The cell at `(col, row)`.
@@ -148,7 +151,11 @@ pub fn polygon_cells(spec: &GridSpec, poly: &[Vec2]) -> Vec<(usize, usize)> {
         return out;
     }
     let n = poly.len();
-    let (ymin, ymax) = poly.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p[1]), b.max(p[1])));
+    let (ymin, ymax) = poly
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p[1]), b.max(p[1]))
+        });
     let res = spec.resolution;
     let row_of = |y: f64| (y - spec.origin[1]) * res - 0.5;
     let r0 = row_of(ymin).ceil().max(0.0) as usize;
@@ -216,7 +223,11 @@ mod tests {
         // r = 0.2 m at 10 cells/m: R = 2, 21 cells.
         let i = g.inflated(0.2);
         assert_eq!(i.counts().2, 21);
-        assert_eq!(i.get(7, 7), Cell::Unknown, "the (2, 2) corner is outside the disk");
+        assert_eq!(
+            i.get(7, 7),
+            Cell::Unknown,
+            "the (2, 2) corner is outside the disk"
+        );
         assert_eq!(i.get(7, 6), Cell::Occupied);
         assert_eq!(i.get(0, 0), Cell::Free, "free and unknown never spread");
         // r = 0.4 → R = 4 → 69 cells; r = 0.1 → 9 cells.
@@ -229,7 +240,14 @@ mod tests {
     #[test]
     fn polygon_fill_matches_point_in_polygon_at_centres() {
         let spec = GridSpec::new([-2.0, -2.0], 4.0, 4.0, 10.0);
-        let poly = [[0.0, 0.0], [1.5, -0.3], [1.2, 1.4], [0.3, 0.6], [-1.1, 1.7], [-0.8, -1.2]];
+        let poly = [
+            [0.0, 0.0],
+            [1.5, -0.3],
+            [1.2, 1.4],
+            [0.3, 0.6],
+            [-1.1, 1.7],
+            [-0.8, -1.2],
+        ];
         let got: std::collections::BTreeSet<_> = polygon_cells(&spec, &poly).into_iter().collect();
         let mut want = std::collections::BTreeSet::new();
         for row in 0..spec.rows {
@@ -242,7 +260,10 @@ mod tests {
         }
         let extra: Vec<_> = got.difference(&want).collect();
         let missing: Vec<_> = want.difference(&got).collect();
-        assert!(extra.is_empty() && missing.is_empty(), "extra {extra:?} missing {missing:?}");
+        assert!(
+            extra.is_empty() && missing.is_empty(),
+            "extra {extra:?} missing {missing:?}"
+        );
         assert!(got.len() > 100);
     }
 
@@ -254,7 +275,8 @@ mod tests {
             let a = poly[i];
             let b = poly[(i + 1) % n];
             let cross = (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]);
-            let within = (p[0] - a[0]) * (p[0] - b[0]) <= 0.0 && (p[1] - a[1]) * (p[1] - b[1]) <= 0.0;
+            let within =
+                (p[0] - a[0]) * (p[0] - b[0]) <= 0.0 && (p[1] - a[1]) * (p[1] - b[1]) <= 0.0;
             if cross.abs() < 1e-12 && within {
                 return true;
             }
@@ -262,7 +284,9 @@ mod tests {
         for i in 0..n {
             let a = poly[i];
             let b = poly[(i + 1) % n];
-            if (a[1] > p[1]) != (b[1] > p[1]) && p[0] < a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]) {
+            if (a[1] > p[1]) != (b[1] > p[1])
+                && p[0] < a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1])
+            {
                 c = !c;
             }
         }
@@ -274,7 +298,8 @@ mod tests {
         let spec = small();
         // A square whose edges run exactly through cell centres 0.05 and 0.45.
         let poly = [[0.05, 0.05], [0.45, 0.05], [0.45, 0.45], [0.05, 0.45]];
-        let cells: std::collections::BTreeSet<_> = polygon_cells(&spec, &poly).into_iter().collect();
+        let cells: std::collections::BTreeSet<_> =
+            polygon_cells(&spec, &poly).into_iter().collect();
         assert_eq!(cells.len(), 25, "{cells:?}");
     }
 }

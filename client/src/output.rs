@@ -15,7 +15,10 @@ use crate::planning::Prm;
 const SCALE: usize = 4;
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> ClientError + '_ {
-    move |source| ClientError::Io { path: path.display().to_string(), source }
+    move |source| ClientError::Io {
+        path: path.display().to_string(),
+        source,
+    }
 }
 
 /// An RGB canvas over a map, `SCALE` pixels per cell, y up.
@@ -31,7 +34,13 @@ impl Canvas {
     fn of_map(map: &OccupancyGrid) -> Canvas {
         let spec = map.spec;
         let (w, h) = (spec.cols * SCALE, spec.rows * SCALE);
-        let mut c = Canvas { w, h, px: vec![0; w * h * 3], origin: spec.origin, res: spec.resolution * SCALE as f64 };
+        let mut c = Canvas {
+            w,
+            h,
+            px: vec![0; w * h * 3],
+            origin: spec.origin,
+            res: spec.resolution * SCALE as f64,
+        };
         for r in 0..spec.rows {
             for col in 0..spec.cols {
                 let v = match map.get(col, r) {
@@ -58,7 +67,10 @@ impl Canvas {
     }
 
     fn to_px(&self, p: Vec2) -> (f64, f64) {
-        ((p[0] - self.origin[0]) * self.res, (p[1] - self.origin[1]) * self.res)
+        (
+            (p[0] - self.origin[0]) * self.res,
+            (p[1] - self.origin[1]) * self.res,
+        )
     }
 
     fn line(&mut self, a: Vec2, b: Vec2, rgb: [u8; 3]) {
@@ -91,18 +103,26 @@ impl Canvas {
         let mut enc = png::Encoder::new(BufWriter::new(file), self.w as u32, self.h as u32);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
-        let mut writer = enc
-            .write_header()
-            .map_err(|e| ClientError::Io { path: path.display().to_string(), source: std::io::Error::other(e) })?;
+        let mut writer = enc.write_header().map_err(|e| ClientError::Io {
+            path: path.display().to_string(),
+            source: std::io::Error::other(e),
+        })?;
         writer
             .write_image_data(&self.px)
-            .map_err(|e| ClientError::Io { path: path.display().to_string(), source: std::io::Error::other(e) })
+            .map_err(|e| ClientError::Io {
+                path: path.display().to_string(),
+                source: std::io::Error::other(e),
+            })
     }
 }
 
 /// `map.png`: the map (free white, unknown grey, occupied black) with the
 /// trajectories in colour, as in the thesis's figure 6.13.
-pub fn write_map_png(path: &Path, map: &OccupancyGrid, trajectories: &[&[TrajectoryPoint]]) -> Result<()> {
+pub fn write_map_png(
+    path: &Path,
+    map: &OccupancyGrid,
+    trajectories: &[&[TrajectoryPoint]],
+) -> Result<()> {
     let mut c = Canvas::of_map(map);
     let colours = [[220, 30, 30], [30, 120, 220], [30, 170, 60], [200, 120, 0]];
     for (k, traj) in trajectories.iter().enumerate() {
@@ -175,7 +195,10 @@ pub fn write_trajectory(path: &Path, robots: &[(&str, &[TrajectoryPoint])]) -> R
     let mut s = String::from("robot,t,x,y,yaw\n");
     for (name, traj) in robots {
         for p in traj.iter() {
-            s.push_str(&format!("{name},{:.3},{:.6},{:.6},{:.6}\n", p.t, p.x, p.y, p.yaw));
+            s.push_str(&format!(
+                "{name},{:.3},{:.6},{:.6},{:.6}\n",
+                p.t, p.x, p.y, p.yaw
+            ));
         }
     }
     fs::write(path, s).map_err(io_err(path))

@@ -36,7 +36,10 @@ pub fn thesis_mesh(spec: &GridSpec, step: f64) -> Vec<Vec2> {
     let mut out = Vec::with_capacity(nx * ny);
     for j in 0..nx {
         for i in 0..ny {
-            out.push([spec.origin[0] + j as f64 * step, spec.origin[1] + i as f64 * step]);
+            out.push([
+                spec.origin[0] + j as f64 * step,
+                spec.origin[1] + i as f64 * step,
+            ]);
         }
     }
     out
@@ -45,7 +48,10 @@ pub fn thesis_mesh(spec: &GridSpec, step: f64) -> Vec<Vec2> {
 /// The thesis's candidates: in list order, every sample that is free in
 /// `map` and whose list predecessor or successor is unknown.
 pub fn thesis_candidates(map: &OccupancyGrid, mesh: &[Vec2]) -> Vec<Vec2> {
-    let occ: Vec<i8> = mesh.iter().map(|p| map.check(*p).map_or(1, Cell::ternary)).collect();
+    let occ: Vec<i8> = mesh
+        .iter()
+        .map(|p| map.check(*p).map_or(1, Cell::ternary))
+        .collect();
     let mut out = Vec::new();
     // MATLAB: for i = 2:length(iOccval); the successor of the last sample does not exist.
     for i in 1..occ.len() {
@@ -65,7 +71,9 @@ pub fn grid_frontiers(map: &OccupancyGrid, min_cluster: usize) -> Vec<Vec<(usize
     let neighbours = |c: i64, r: i64| {
         (-1..=1)
             .flat_map(move |dy| (-1..=1).map(move |dx| (c + dx, r + dy)))
-            .filter(move |(x, y)| (*x, *y) != (c, r) && *x >= 0 && *y >= 0 && *x < cols && *y < rows)
+            .filter(move |(x, y)| {
+                (*x, *y) != (c, r) && *x >= 0 && *y >= 0 && *x < cols && *y < rows
+            })
     };
     let mut is_frontier = vec![false; spec.len()];
     for r in 0..rows {
@@ -124,10 +132,26 @@ pub fn segment_free(map: &OccupancyGrid, a: Vec2, b: Vec2) -> bool {
     let boundary = |idx: usize, origin: f64, step: i64| {
         origin + (idx as f64 + if step > 0 { 1.0 } else { 0.0 }) * cell
     };
-    let mut t_max_x = if d[0] != 0.0 { (boundary(c, spec.origin[0], step_c) - a[0]) / d[0] } else { f64::INFINITY };
-    let mut t_max_y = if d[1] != 0.0 { (boundary(r, spec.origin[1], step_r) - a[1]) / d[1] } else { f64::INFINITY };
-    let t_dx = if d[0] != 0.0 { cell / d[0].abs() } else { f64::INFINITY };
-    let t_dy = if d[1] != 0.0 { cell / d[1].abs() } else { f64::INFINITY };
+    let mut t_max_x = if d[0] != 0.0 {
+        (boundary(c, spec.origin[0], step_c) - a[0]) / d[0]
+    } else {
+        f64::INFINITY
+    };
+    let mut t_max_y = if d[1] != 0.0 {
+        (boundary(r, spec.origin[1], step_r) - a[1]) / d[1]
+    } else {
+        f64::INFINITY
+    };
+    let t_dx = if d[0] != 0.0 {
+        cell / d[0].abs()
+    } else {
+        f64::INFINITY
+    };
+    let t_dy = if d[1] != 0.0 {
+        cell / d[1].abs()
+    } else {
+        f64::INFINITY
+    };
     let max_steps = spec.cols + spec.rows + 4;
     for _ in 0..max_steps {
         if (c, r) == (c1, r1) {
@@ -137,7 +161,11 @@ pub fn segment_free(map: &OccupancyGrid, a: Vec2, b: Vec2) -> bool {
         if (t_max_x - t_max_y).abs() < 1e-12 {
             // Through a corner: both side cells count.
             let (xc, yr) = (nc + step_c, nr + step_r);
-            if !in_grid(&spec, xc, nr) || !free(xc as usize, r) || !in_grid(&spec, nc, yr) || !free(c, yr as usize) {
+            if !in_grid(&spec, xc, nr)
+                || !free(xc as usize, r)
+                || !in_grid(&spec, nc, yr)
+                || !free(c, yr as usize)
+            {
                 return false;
             }
             c = xc as usize;
@@ -202,7 +230,12 @@ impl Prm {
     /// Sample up to `num_nodes` nodes uniformly over the map limits, keeping
     /// those in free cells (at most 50 tries per node), and connect pairs
     /// closer than `connection_distance` metres whose segment is free.
-    pub fn build(map: &OccupancyGrid, num_nodes: usize, connection_distance: f64, rng: &mut ChaCha8Rng) -> Prm {
+    pub fn build(
+        map: &OccupancyGrid,
+        num_nodes: usize,
+        connection_distance: f64,
+        rng: &mut ChaCha8Rng,
+    ) -> Prm {
         let spec = map.spec;
         let w = spec.cols as f64 / spec.resolution;
         let h = spec.rows as f64 / spec.resolution;
@@ -210,7 +243,10 @@ impl Prm {
         let mut tries = 0;
         while nodes.len() < num_nodes && tries < num_nodes * 50 {
             tries += 1;
-            let p = [spec.origin[0] + unit(rng) * w, spec.origin[1] + unit(rng) * h];
+            let p = [
+                spec.origin[0] + unit(rng) * w,
+                spec.origin[1] + unit(rng) * h,
+            ];
             if map.check(p) == Some(Cell::Free) {
                 nodes.push(p);
             }
@@ -228,12 +264,21 @@ impl Prm {
                 }
             }
         }
-        Prm { nodes, edges, adjacency }
+        Prm {
+            nodes,
+            edges,
+            adjacency,
+        }
     }
 
     /// `findpath(prm, start, goal)`: `[start, nodes…, goal]`, `Ok(None)` when
     /// the roadmap does not connect them, an error for an invalid endpoint.
-    pub fn find_path(&self, map: &OccupancyGrid, start: Vec2, goal: Vec2) -> Result<Option<Vec<Vec2>>, PlanError> {
+    pub fn find_path(
+        &self,
+        map: &OccupancyGrid,
+        start: Vec2,
+        goal: Vec2,
+    ) -> Result<Option<Vec<Vec2>>, PlanError> {
         if map.check(start) != Some(Cell::Free) {
             return Err(PlanError::InvalidStart);
         }
@@ -245,11 +290,21 @@ impl Prm {
         }
         let nearest_visible = |p: Vec2| {
             let mut order: Vec<usize> = (0..self.nodes.len()).collect();
-            order.sort_by(|a, b| dist(self.nodes[*a], p).total_cmp(&dist(self.nodes[*b], p)).then(a.cmp(b)));
-            order.into_iter().find(|i| segment_free(map, self.nodes[*i], p))
+            order.sort_by(|a, b| {
+                dist(self.nodes[*a], p)
+                    .total_cmp(&dist(self.nodes[*b], p))
+                    .then(a.cmp(b))
+            });
+            order
+                .into_iter()
+                .find(|i| segment_free(map, self.nodes[*i], p))
         };
-        let Some(goal_node) = nearest_visible(goal) else { return Ok(None) };
-        let Some(start_node) = nearest_visible(start) else { return Ok(None) };
+        let Some(goal_node) = nearest_visible(goal) else {
+            return Ok(None);
+        };
+        let Some(start_node) = nearest_visible(start) else {
+            return Ok(None);
+        };
         let target = self.nodes[goal_node];
         let found = pathfinding::directed::astar::astar(
             &start_node,
@@ -257,7 +312,9 @@ impl Prm {
             |n| cost(self.nodes[*n], target),
             |n| *n == goal_node,
         );
-        let Some((path, _)) = found else { return Ok(None) };
+        let Some((path, _)) = found else {
+            return Ok(None);
+        };
         let mut out = vec![start];
         for n in path {
             let p = self.nodes[n];
@@ -334,7 +391,10 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let prm = Prm::build(&g, 200, 1.5, &mut rng);
         assert_eq!(prm.nodes.len(), 200);
-        let path = prm.find_path(&g, [0.5, 0.5], [3.5, 0.5]).unwrap().expect("a path");
+        let path = prm
+            .find_path(&g, [0.5, 0.5], [3.5, 0.5])
+            .unwrap()
+            .expect("a path");
         assert_eq!(path[0], [0.5, 0.5]);
         assert_eq!(*path.last().unwrap(), [3.5, 0.5]);
         for w in path.windows(2) {
@@ -345,8 +405,14 @@ mod tests {
         let mut rng2 = ChaCha8Rng::seed_from_u64(3);
         let again = Prm::build(&g, 200, 1.5, &mut rng2);
         assert_eq!(prm.nodes, again.nodes);
-        assert_eq!(prm.find_path(&g, [2.0, 1.0], [0.5, 0.5]), Err(PlanError::InvalidStart));
-        assert_eq!(prm.find_path(&g, [0.5, 0.5], [2.0, 1.0]), Err(PlanError::InvalidGoal));
+        assert_eq!(
+            prm.find_path(&g, [2.0, 1.0], [0.5, 0.5]),
+            Err(PlanError::InvalidStart)
+        );
+        assert_eq!(
+            prm.find_path(&g, [0.5, 0.5], [2.0, 1.0]),
+            Err(PlanError::InvalidGoal)
+        );
     }
 
     #[test]
@@ -355,7 +421,15 @@ mod tests {
         let mut g = OccupancyGrid::new(spec);
         for r in 0..spec.rows {
             for c in 0..spec.cols {
-                g.set_cell(c, r, if (19..21).contains(&c) { Cell::Occupied } else { Cell::Free });
+                g.set_cell(
+                    c,
+                    r,
+                    if (19..21).contains(&c) {
+                        Cell::Occupied
+                    } else {
+                        Cell::Free
+                    },
+                );
             }
         }
         let prm = Prm::build(&g, 100, 1.5, &mut ChaCha8Rng::seed_from_u64(1));

@@ -15,8 +15,9 @@ use std::net::{SocketAddr, TcpStream, ToSocketAddrs};
 use std::time::{Duration, Instant};
 
 use simx_protocol::{
-    encode_frame, try_decode, Call, CallKey, CallResult, ClientFrame, Command, HokuyoScan, OpMode, ReplyHeader,
-    Request, ReturnCode, ServerFrame, Value, WireMode, PROTOCOL_NAME, PROTOCOL_VERSION,
+    encode_frame, try_decode, Call, CallKey, CallResult, ClientFrame, Command, HokuyoScan, OpMode,
+    ReplyHeader, Request, ReturnCode, ServerFrame, Value, WireMode, PROTOCOL_NAME,
+    PROTOCOL_VERSION,
 };
 
 use crate::error::{ClientError, Result};
@@ -46,6 +47,8 @@ pub struct Simx {
     last_header: Option<ReplyHeader>,
     last_cmd_time_ms: u64,
     lost: Option<String>,
+    nonblocking: bool,
+    read_timeout: Option<Duration>,
 }
 
 impl Simx {
@@ -54,8 +57,16 @@ impl Simx {
     /// With `wait_until_connected`, connection attempts are retried every
     /// 100 ms until `timeout` has passed. `timeout` is also the time-out of
     /// every blocking call.
-    pub fn start(addr: &str, wait_until_connected: bool, timeout: Duration, client_name: &str) -> Result<Simx> {
-        let err = |reason: String| ClientError::Connect { addr: addr.to_string(), reason };
+    pub fn start(
+        addr: &str,
+        wait_until_connected: bool,
+        timeout: Duration,
+        client_name: &str,
+    ) -> Result<Simx> {
+        let err = |reason: String| ClientError::Connect {
+            addr: addr.to_string(),
+            reason,
+        };
         let target = addr
             .to_socket_addrs()
             .map_err(|e| err(e.to_string()))?
@@ -63,10 +74,15 @@ impl Simx {
             .ok_or_else(|| err("no address".into()))?;
         let deadline = Instant::now() + timeout;
         let stream = loop {
-            let left = deadline.saturating_duration_since(Instant::now()).max(Duration::from_millis(1));
+            let left = deadline
+                .saturating_duration_since(Instant::now())
+                .max(Duration::from_millis(1));
             match TcpStream::connect_timeout(&target, left) {
                 Ok(s) => break s,
-                Err(e) if wait_until_connected && Instant::now() + Duration::from_millis(100) < deadline => {
+                Err(e)
+                    if wait_until_connected
+                        && Instant::now() + Duration::from_millis(100) < deadline =>
+                {
                     tracing::debug!(error = %e, "connect failed, retrying");
                     std::thread::sleep(Duration::from_millis(100));
                 }
@@ -90,6 +106,8 @@ impl Simx {
             last_header: None,
             last_cmd_time_ms: 0,
             lost: None,
+            nonblocking: false,
+            read_timeout: None,
         };
         simx.send_frame(&ClientFrame::Hello {
             protocol: PROTOCOL_NAME.into(),
@@ -98,14 +116,21 @@ impl Simx {
         })
         .map_err(|e| err(e.to_string()))?;
         match simx.read_server_frame(Some(deadline)) {
-            Ok(Some(ServerFrame::Welcome { client_id, scene, time_step, .. })) => {
+            Ok(Some(ServerFrame::Welcome {
+                client_id,
+                scene,
+                time_step,
+                ..
+            })) => {
                 simx.client_id = client_id;
                 simx.scene = scene;
                 simx.time_step = time_step;
                 Ok(simx)
             }
             Ok(Some(ServerFrame::Refused { reason })) => Err(ClientError::Refused(reason)),
-            Ok(Some(other)) => Err(ClientError::Protocol(format!("expected Welcome, got {other:?}"))),
+            Ok(Some(other)) => Err(ClientError::Protocol(format!(
+                "expected Welcome, got {other:?}"
+            ))),
             Ok(None) => Err(err("no handshake reply within the time-out".into())),
             Err(e) => Err(err(e.to_string())),
         }
@@ -156,8 +181,13 @@ impl Simx {
 
     fn send_frame(&mut self, frame: &ClientFrame) -> Result<()> {
         let bytes = encode_frame(frame).map_err(|e| ClientError::Protocol(e.to_string()))?;
-        let stream = self.stream.as_mut().ok_or_else(|| ClientError::Disconnected("not connected".into()))?;
-        stream.write_all(&bytes).map_err(|e| ClientError::Disconnected(e.to_string()))
+        let stream = self
+            .stream
+            .as_mut()
+            .ok_or_else(|| ClientError::Disconnected("not connected".into()))?;
+        stream
+            .write_all(&bytes)
+            .map_err(|e| ClientError::Disconnected(e.to_string()))
     }
 
     /// Read one server frame, waiting until `deadline` (None: only what is already available).
@@ -171,24 +201,50 @@ impl Simx {
                 Ok(None) => {}
                 Err(e) => return Err(ClientError::Protocol(e.to_string())),
             }
-            let stream = self.stream.as_mut().ok_or_else(|| ClientError::Disconnected("not connected".into()))?;
-            match deadline {
-                None => stream.set_nonblocking(true),
+            let stream = self
+                .stream
+                .as_mut()
+                .ok_or_else(|| ClientError::Disconnected("not connected".into()))?;
+            // Switch socket modes only when they change: each switch is a system call.
+            let set = match deadline {
+                None if !self.nonblocking => {
+                    self.nonblocking = true;
+                    stream.set_nonblocking(true)
+                }
+                None => Ok(()),
                 Some(d) => {
                     let left = d.saturating_duration_since(Instant::now());
                     if left.is_zero() {
                         return Ok(None);
                     }
-                    stream.set_nonblocking(false).and_then(|_| stream.set_read_timeout(Some(left)))
+                    let mut r = Ok(());
+                    if self.nonblocking {
+                        self.nonblocking = false;
+                        r = stream.set_nonblocking(false);
+                    }
+                    // The time-out only needs resetting when it would fire too late or far too early.
+                    let want = left.max(Duration::from_millis(1));
+                    if r.is_ok() && self.read_timeout.is_none_or(|t| t > want || t < want / 2) {
+                        self.read_timeout = Some(want);
+                        r = stream.set_read_timeout(Some(want));
+                    }
+                    r
                 }
-            }
-            .map_err(|e| ClientError::Disconnected(e.to_string()))?;
+            };
+            set.map_err(|e| ClientError::Disconnected(e.to_string()))?;
             let mut chunk = [0u8; 64 * 1024];
             match stream.read(&mut chunk) {
-                Ok(0) => return Err(ClientError::Disconnected("the server closed the connection".into())),
+                Ok(0) => {
+                    return Err(ClientError::Disconnected(
+                        "the server closed the connection".into(),
+                    ))
+                }
                 Ok(n) => self.buf.extend_from_slice(&chunk[..n]),
                 Err(e)
-                    if matches!(e.kind(), std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut) =>
+                    if matches!(
+                        e.kind(),
+                        std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+                    ) =>
                 {
                     return Ok(None)
                 }
@@ -219,13 +275,25 @@ impl Simx {
                                 self.inbox.remove(&key);
                             }
                             _ => {
-                                self.inbox.insert(key, Entry { result, sim_time_ms: t });
+                                self.inbox.insert(
+                                    key,
+                                    Entry {
+                                        result,
+                                        sim_time_ms: t,
+                                    },
+                                );
                             }
                         }
                     }
                 }
                 for (call, result) in reply.streams {
-                    self.inbox.insert(call.key(), Entry { result, sim_time_ms: t });
+                    self.inbox.insert(
+                        call.key(),
+                        Entry {
+                            result,
+                            sim_time_ms: t,
+                        },
+                    );
                 }
                 Some(reply.seq)
             }
@@ -251,19 +319,27 @@ impl Simx {
             return Ok(true);
         }
         if self.lost.is_some() {
-            return Err(ClientError::Disconnected(self.lost.clone().unwrap_or_default()));
+            return Err(ClientError::Disconnected(
+                self.lost.clone().unwrap_or_default(),
+            ));
         }
         self.seq += 1;
         let seq = self.seq;
         let commands = std::mem::take(&mut self.outbox);
-        self.sent.insert(seq, commands.iter().map(|c| (c.call.key(), c.mode)).collect());
+        self.sent.insert(
+            seq,
+            commands.iter().map(|c| (c.call.key(), c.mode)).collect(),
+        );
         if let Err(e) = self.send_frame(&ClientFrame::Request(Request { seq, commands })) {
             self.mark_lost(e.to_string());
             return Err(e);
         }
+        if !wait {
+            // Replies to calls that do not wait are read with the next blocking call.
+            return Ok(true);
+        }
         let deadline = Instant::now() + self.timeout;
         loop {
-            // Without waiting, only take what has already arrived, so replies never pile up.
             let frame = match self.read_server_frame(if wait { Some(deadline) } else { None }) {
                 Ok(Some(f)) => f,
                 Ok(None) => return Ok(!wait),
@@ -274,7 +350,9 @@ impl Simx {
             };
             let got = self.absorb(frame);
             if self.lost.is_some() {
-                return Err(ClientError::Disconnected(self.lost.clone().unwrap_or_default()));
+                return Err(ClientError::Disconnected(
+                    self.lost.clone().unwrap_or_default(),
+                ));
             }
             if wait && got == Some(seq) {
                 return Ok(true);
@@ -283,7 +361,11 @@ impl Simx {
     }
 
     fn lookup(&mut self, key: &CallKey, take: bool) -> (ReturnCode, Option<Value>) {
-        let entry = if take { self.inbox.remove(key) } else { self.inbox.get(key).cloned() };
+        let entry = if take {
+            self.inbox.remove(key)
+        } else {
+            self.inbox.get(key).cloned()
+        };
         match entry {
             None => (ReturnCode::NOVALUE, None),
             Some(e) => {
@@ -302,7 +384,10 @@ impl Simx {
     /// The text of the latest remote error for `call`, if the inbox holds one.
     pub fn remote_error_text(&self, call: &Call) -> Option<String> {
         match self.inbox.get(&call.key()) {
-            Some(Entry { result: CallResult::Err(msg), .. }) => Some(msg.clone()),
+            Some(Entry {
+                result: CallResult::Err(msg),
+                ..
+            }) => Some(msg.clone()),
             _ => None,
         }
     }
@@ -310,7 +395,10 @@ impl Simx {
     /// Run any call with a V-REP operation mode; the typed methods below wrap this.
     pub fn call(&mut self, call: Call, mode: OpMode) -> (ReturnCode, Option<Value>) {
         if self.stream.is_none() && !matches!(mode, OpMode::Buffer | OpMode::Remove) {
-            return (ReturnCode::INITIALIZE_ERROR.with(ReturnCode::LOCAL_ERROR), None);
+            return (
+                ReturnCode::INITIALIZE_ERROR.with(ReturnCode::LOCAL_ERROR),
+                None,
+            );
         }
         let key = call.key();
         let wire = match mode {
@@ -325,7 +413,8 @@ impl Simx {
             OpMode::Streaming => WireMode::Stream,
             OpMode::Discontinue => WireMode::Discontinue,
         };
-        self.outbox.retain(|c| c.call.key() != key || c.mode != wire);
+        self.outbox
+            .retain(|c| c.call.key() != key || c.mode != wire);
         self.outbox.push(Command { call, mode: wire });
         if mode == OpMode::OneshotWait {
             return match self.flush(true) {
@@ -370,18 +459,46 @@ impl Simx {
     }
 
     /// `simxGetObjectPosition`, metres, relative to `relative_to` (−1: world).
-    pub fn get_object_position(&mut self, object: i32, relative_to: i32, mode: OpMode) -> (ReturnCode, [f64; 3]) {
-        self.vec3(Call::GetObjectPosition { object, relative_to }, mode)
+    pub fn get_object_position(
+        &mut self,
+        object: i32,
+        relative_to: i32,
+        mode: OpMode,
+    ) -> (ReturnCode, [f64; 3]) {
+        self.vec3(
+            Call::GetObjectPosition {
+                object,
+                relative_to,
+            },
+            mode,
+        )
     }
 
     /// `simxGetObjectOrientation`: V-REP Euler angles α, β, γ, radians.
-    pub fn get_object_orientation(&mut self, object: i32, relative_to: i32, mode: OpMode) -> (ReturnCode, [f64; 3]) {
-        self.vec3(Call::GetObjectOrientation { object, relative_to }, mode)
+    pub fn get_object_orientation(
+        &mut self,
+        object: i32,
+        relative_to: i32,
+        mode: OpMode,
+    ) -> (ReturnCode, [f64; 3]) {
+        self.vec3(
+            Call::GetObjectOrientation {
+                object,
+                relative_to,
+            },
+            mode,
+        )
     }
 
     /// `simxSetJointTargetVelocity`, rad/s.
-    pub fn set_joint_target_velocity(&mut self, joint: i32, velocity: f64, mode: OpMode) -> ReturnCode {
-        self.call(Call::SetJointTargetVelocity { joint, velocity }, mode).0
+    pub fn set_joint_target_velocity(
+        &mut self,
+        joint: i32,
+        velocity: f64,
+        mode: OpMode,
+    ) -> ReturnCode {
+        self.call(Call::SetJointTargetVelocity { joint, velocity }, mode)
+            .0
     }
 
     /// `simxGetJointPosition`, radians.
@@ -394,7 +511,11 @@ impl Simx {
 
     /// `simxReadVisionSensor`: detection state, all auxiliary values as one
     /// flat list, and the size of each packet (MATLAB's `auxData`, `auxPacketInfo`).
-    pub fn read_vision_sensor(&mut self, sensor: i32, mode: OpMode) -> (ReturnCode, bool, Vec<f32>, Vec<i32>) {
+    pub fn read_vision_sensor(
+        &mut self,
+        sensor: i32,
+        mode: OpMode,
+    ) -> (ReturnCode, bool, Vec<f32>, Vec<i32>) {
         match self.call(Call::ReadVisionSensor { sensor }, mode) {
             (rc, Some(Value::Vision { detection, packets })) => {
                 let sizes = packets.iter().map(|p| p.len() as i32).collect();
@@ -422,12 +543,20 @@ impl Simx {
 
     /// `simxSetIntegerSignal`.
     pub fn set_integer_signal(&mut self, name: &str, value: i32, mode: OpMode) -> ReturnCode {
-        self.call(Call::SetIntegerSignal { name: name.into(), value }, mode).0
+        self.call(
+            Call::SetIntegerSignal {
+                name: name.into(),
+                value,
+            },
+            mode,
+        )
+        .0
     }
 
     /// `simxClearIntegerSignal`.
     pub fn clear_integer_signal(&mut self, name: &str, mode: OpMode) -> ReturnCode {
-        self.call(Call::ClearIntegerSignal { name: name.into() }, mode).0
+        self.call(Call::ClearIntegerSignal { name: name.into() }, mode)
+            .0
     }
 
     /// `simxGetFloatSignal`.
@@ -440,12 +569,20 @@ impl Simx {
 
     /// `simxSetFloatSignal`.
     pub fn set_float_signal(&mut self, name: &str, value: f64, mode: OpMode) -> ReturnCode {
-        self.call(Call::SetFloatSignal { name: name.into(), value }, mode).0
+        self.call(
+            Call::SetFloatSignal {
+                name: name.into(),
+                value,
+            },
+            mode,
+        )
+        .0
     }
 
     /// `simxClearFloatSignal`.
     pub fn clear_float_signal(&mut self, name: &str, mode: OpMode) -> ReturnCode {
-        self.call(Call::ClearFloatSignal { name: name.into() }, mode).0
+        self.call(Call::ClearFloatSignal { name: name.into() }, mode)
+            .0
     }
 
     /// `simxGetStringSignal`.
@@ -458,12 +595,20 @@ impl Simx {
 
     /// `simxSetStringSignal`.
     pub fn set_string_signal(&mut self, name: &str, value: &[u8], mode: OpMode) -> ReturnCode {
-        self.call(Call::SetStringSignal { name: name.into(), value: value.to_vec() }, mode).0
+        self.call(
+            Call::SetStringSignal {
+                name: name.into(),
+                value: value.to_vec(),
+            },
+            mode,
+        )
+        .0
     }
 
     /// `simxClearStringSignal`.
     pub fn clear_string_signal(&mut self, name: &str, mode: OpMode) -> ReturnCode {
-        self.call(Call::ClearStringSignal { name: name.into() }, mode).0
+        self.call(Call::ClearStringSignal { name: name.into() }, mode)
+            .0
     }
 
     /// `simxStartSimulation`.
@@ -483,7 +628,8 @@ impl Simx {
 
     /// `simxSynchronous` (blocking).
     pub fn synchronous(&mut self, enable: bool) -> ReturnCode {
-        self.call(Call::Synchronous { enable }, OpMode::OneshotWait).0
+        self.call(Call::Synchronous { enable }, OpMode::OneshotWait)
+            .0
     }
 
     /// `simxSynchronousTrigger` (blocking): returns once the step it enabled has run.
@@ -531,7 +677,8 @@ impl Simx {
 
     /// Release a claim (blocking).
     pub fn release_robot(&mut self, robot: i32) -> ReturnCode {
-        self.call(Call::ReleaseRobot { robot }, OpMode::OneshotWait).0
+        self.call(Call::ReleaseRobot { robot }, OpMode::OneshotWait)
+            .0
     }
 }
 

@@ -54,7 +54,11 @@ pub fn vrchk(res: ReturnCode, buffer: bool, call: &str) -> Result<()> {
         64 => "simxStart was not yet called (simx_return_initialize_error_flag)",
         _ => "undefined error",
     };
-    Err(ClientError::Vrchk { call: call.into(), code: res.0, explanation: explanation.into() })
+    Err(ClientError::Vrchk {
+        call: call.into(),
+        code: res.0,
+        explanation: explanation.into(),
+    })
 }
 
 fn handle(simx: &mut Simx, name: &str) -> Result<i32> {
@@ -93,17 +97,45 @@ pub fn youbot_init(simx: &mut Simx, suffix: &str) -> Result<YoubotHandles> {
     handle(simx, "Landmarks")?;
 
     for j in h.wheel_joints {
-        vrchk(simx.get_joint_position(j, OpMode::Streaming).0, true, "simxGetJointPosition")?;
+        vrchk(
+            simx.get_joint_position(j, OpMode::Streaming).0,
+            true,
+            "simxGetJointPosition",
+        )?;
     }
-    vrchk(simx.get_object_position(h.reference, -1, OpMode::Streaming).0, true, "simxGetObjectPosition")?;
-    vrchk(simx.get_object_orientation(h.reference, -1, OpMode::Streaming).0, true, "simxGetObjectOrientation")?;
+    vrchk(
+        simx.get_object_position(h.reference, -1, OpMode::Streaming)
+            .0,
+        true,
+        "simxGetObjectPosition",
+    )?;
+    vrchk(
+        simx.get_object_orientation(h.reference, -1, OpMode::Streaming)
+            .0,
+        true,
+        "simxGetObjectOrientation",
+    )?;
     // Before handle_xy_sensor is set the sensors have no data: a remote error that buffer reads skip.
     let _ = simx.read_vision_sensor(h.hokuyo1, OpMode::Streaming);
     let _ = simx.read_vision_sensor(h.hokuyo2, OpMode::Streaming);
-    vrchk(simx.get_object_position(h.ptip, h.arm_ref, OpMode::Streaming).0, true, "simxGetObjectPosition")?;
-    vrchk(simx.get_object_orientation(h.otip, h.r22, OpMode::Streaming).0, true, "simxGetObjectOrientation")?;
+    vrchk(
+        simx.get_object_position(h.ptip, h.arm_ref, OpMode::Streaming)
+            .0,
+        true,
+        "simxGetObjectPosition",
+    )?;
+    vrchk(
+        simx.get_object_orientation(h.otip, h.r22, OpMode::Streaming)
+            .0,
+        true,
+        "simxGetObjectOrientation",
+    )?;
     for j in h.arm_joints {
-        vrchk(simx.get_joint_position(j, OpMode::Streaming).0, true, "simxGetJointPosition")?;
+        vrchk(
+            simx.get_joint_position(j, OpMode::Streaming).0,
+            true,
+            "simxGetJointPosition",
+        )?;
     }
     vrchk(simx.get_ping_time().0, false, "simxGetPingTime")?;
     Ok(h)
@@ -138,8 +170,18 @@ pub fn transform(p: [f64; 3], e: [f64; 3]) -> Transform {
     // Rx(a)·Ry(b)·Rz(c)
     [
         [cb * cc, -cb * sc, sb, p[0]],
-        [ca * sc + sa * sb * cc, ca * cc - sa * sb * sc, -sa * cb, p[1]],
-        [sa * sc - ca * sb * cc, sa * cc + ca * sb * sc, ca * cb, p[2]],
+        [
+            ca * sc + sa * sb * cc,
+            ca * cc - sa * sb * sc,
+            -sa * cb,
+            p[1],
+        ],
+        [
+            sa * sc - ca * sb * cc,
+            sa * cc + ca * sb * sc,
+            ca * cb,
+            p[2],
+        ],
     ]
 }
 
@@ -214,7 +256,11 @@ pub fn youbot_drive(
     for k in 0..4 {
         codes[k] = simx.set_joint_target_velocity(h.wheel_joints[k], targets[k], OpMode::Oneshot);
     }
-    vrchk(simx.pause_communication(false), false, "simxPauseCommunication")?;
+    vrchk(
+        simx.pause_communication(false),
+        false,
+        "simxPauseCommunication",
+    )?;
     for c in codes {
         vrchk(c, false, "simxSetJointTargetVelocity")?;
     }
@@ -222,7 +268,12 @@ pub fn youbot_drive(
 }
 
 /// The scaled, clamped and ramped wheel-unit values `(f, l, r)` youbot_drive would send.
-pub fn drive_ramp(h: &YoubotHandles, forw_back_vel: f64, left_right_vel: f64, rot_vel: f64) -> (f64, f64, f64) {
+pub fn drive_ramp(
+    h: &YoubotHandles,
+    forw_back_vel: f64,
+    left_right_vel: f64,
+    rot_vel: f64,
+) -> (f64, f64, f64) {
     let mut f = 20.0 * forw_back_vel;
     let mut l = 20.0 * left_right_vel;
     let mut r = 10.0 * rot_vel;
@@ -268,7 +319,11 @@ mod tests {
         assert!((h.previous_forw_back_vel + 12.0).abs() < 1e-9);
         assert!((h.previous_rot_vel - 4.0).abs() < 1e-9);
         // The translation clamp keeps the direction.
-        let h0 = YoubotHandles { previous_forw_back_vel: 6.0, previous_left_right_vel: 8.0, ..Default::default() };
+        let h0 = YoubotHandles {
+            previous_forw_back_vel: 6.0,
+            previous_left_right_vel: 8.0,
+            ..Default::default()
+        };
         let (f, l, _) = drive_ramp(&h0, 3.0, 4.0, 0.0);
         // (60, 80) is clamped to (7.2, 9.6), then ramped from (6, 8) by at most 0.6 each.
         assert!((f - 6.6).abs() < 1e-9 && (l - 8.6).abs() < 1e-9, "{f} {l}");
@@ -281,7 +336,9 @@ mod tests {
         assert!(vrchk(ReturnCode(1), false, "x").is_err());
         // Equality, not bit tests: 3 is an error even for buffer reads.
         assert!(vrchk(ReturnCode(3), true, "x").is_err());
-        let e = vrchk(ReturnCode(8), false, "simxGetObjectHandle").unwrap_err().to_string();
+        let e = vrchk(ReturnCode(8), false, "simxGetObjectHandle")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("server side"), "{e}");
     }
 
@@ -290,7 +347,14 @@ mod tests {
         let t = transform([1.0, 2.0, 0.0], [0.0, 0.0, std::f64::consts::FRAC_PI_2]);
         let p = apply(&t, [1.0, 0.0, 0.0]);
         assert!((p[0] - 1.0).abs() < 1e-12 && (p[1] - 3.0).abs() < 1e-12);
-        let s = transform([0.0; 3], [std::f64::consts::FRAC_PI_2, -std::f64::consts::FRAC_PI_3, 0.0]);
+        let s = transform(
+            [0.0; 3],
+            [
+                std::f64::consts::FRAC_PI_2,
+                -std::f64::consts::FRAC_PI_3,
+                0.0,
+            ],
+        );
         // The sensor-1 view axis (sensor z) points to −150° in the robot frame.
         let z = apply(&s, [0.0, 0.0, 1.0]);
         let angle = z[1].atan2(z[0]).to_degrees();

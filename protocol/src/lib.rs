@@ -16,7 +16,9 @@ pub mod error;
 pub mod message;
 pub mod types;
 
-pub use codec::{decode_body, encode_frame, frame_len, read_frame, try_decode, write_frame, MAX_FRAME_LEN};
+pub use codec::{
+    decode_body, encode_frame, frame_len, read_frame, try_decode, write_frame, MAX_FRAME_LEN,
+};
 pub use error::ProtocolError;
 pub use message::*;
 pub use types::{OpMode, ReturnCode};

@@ -237,8 +237,14 @@ impl Call {
         };
         match self {
             Call::GetObjectHandle { name } => k(1, 0, 0, name),
-            Call::GetObjectPosition { object, relative_to } => k(2, *object, *relative_to, ""),
-            Call::GetObjectOrientation { object, relative_to } => k(3, *object, *relative_to, ""),
+            Call::GetObjectPosition {
+                object,
+                relative_to,
+            } => k(2, *object, *relative_to, ""),
+            Call::GetObjectOrientation {
+                object,
+                relative_to,
+            } => k(3, *object, *relative_to, ""),
             Call::SetJointTargetVelocity { joint, .. } => k(4, *joint, 0, ""),
             Call::GetJointPosition { joint } => k(5, *joint, 0, ""),
             Call::ReadVisionSensor { sensor } => k(6, *sensor, 0, ""),

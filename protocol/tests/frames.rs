@@ -19,22 +19,45 @@ impl Rng {
     }
     fn name(&mut self) -> String {
         let n = (self.next() % 12) as usize;
-        (0..n).map(|_| char::from(b'a' + (self.next() % 26) as u8)).collect::<String>() + "#0"
+        (0..n)
+            .map(|_| char::from(b'a' + (self.next() % 26) as u8))
+            .collect::<String>()
+            + "#0"
     }
 }
 
 fn random_call(r: &mut Rng) -> Call {
     match r.next() % 14 {
         0 => Call::GetObjectHandle { name: r.name() },
-        1 => Call::GetObjectPosition { object: r.int(), relative_to: r.int() },
-        2 => Call::GetObjectOrientation { object: r.int(), relative_to: -1 },
-        3 => Call::SetJointTargetVelocity { joint: r.int(), velocity: r.float() },
+        1 => Call::GetObjectPosition {
+            object: r.int(),
+            relative_to: r.int(),
+        },
+        2 => Call::GetObjectOrientation {
+            object: r.int(),
+            relative_to: -1,
+        },
+        3 => Call::SetJointTargetVelocity {
+            joint: r.int(),
+            velocity: r.float(),
+        },
         4 => Call::ReadVisionSensor { sensor: r.int() },
-        5 => Call::SetIntegerSignal { name: r.name(), value: r.int() },
-        6 => Call::SetStringSignal { name: r.name(), value: r.name().into_bytes() },
-        7 => Call::SetFloatSignal { name: r.name(), value: r.float() },
+        5 => Call::SetIntegerSignal {
+            name: r.name(),
+            value: r.int(),
+        },
+        6 => Call::SetStringSignal {
+            name: r.name(),
+            value: r.name().into_bytes(),
+        },
+        7 => Call::SetFloatSignal {
+            name: r.name(),
+            value: r.float(),
+        },
         8 => Call::SynchronousTrigger,
-        9 => Call::Synchronous { enable: r.next() % 2 == 0 },
+        9 => Call::Synchronous {
+            enable: r.next() % 2 == 0,
+        },
         10 => Call::ClaimRobot { robot: r.int() },
         11 => Call::GetDigest,
         12 => Call::ReadHokuyo { sensor: r.int() },
@@ -44,14 +67,21 @@ fn random_call(r: &mut Rng) -> Call {
 
 fn random_frame(r: &mut Rng) -> ClientFrame {
     if r.next() % 5 == 0 {
-        return ClientFrame::Hello { protocol: r.name(), version: r.next() as u32, client_name: r.name() };
+        return ClientFrame::Hello {
+            protocol: r.name(),
+            version: r.next() as u32,
+            client_name: r.name(),
+        };
     }
     let n = (r.next() % 6) as usize;
     let modes = [WireMode::Once, WireMode::Stream, WireMode::Discontinue];
     ClientFrame::Request(Request {
         seq: r.next(),
         commands: (0..n)
-            .map(|_| Command { call: random_call(r), mode: modes[(r.next() % 3) as usize] })
+            .map(|_| Command {
+                call: random_call(r),
+                mode: modes[(r.next() % 3) as usize],
+            })
             .collect(),
     })
 }
@@ -70,8 +100,16 @@ fn random_messages_round_trip() {
     }
     let reply = ServerFrame::Reply(Reply {
         seq: 7,
-        header: ReplyHeader { step: 3, sim_time_ms: 150, server_state: 1, digest: 42 },
-        results: vec![CallResult::Ok(Value::Vision { detection: false, packets: vec![vec![1.0; 15], vec![2.0; 1370]] })],
+        header: ReplyHeader {
+            step: 3,
+            sim_time_ms: 150,
+            server_state: 1,
+            digest: 42,
+        },
+        results: vec![CallResult::Ok(Value::Vision {
+            detection: false,
+            packets: vec![vec![1.0; 15], vec![2.0; 1370]],
+        })],
         streams: vec![(Call::GetDigest, CallResult::Err("no".into()))],
     });
     let bytes = encode_frame(&reply).unwrap();
@@ -90,7 +128,10 @@ fn truncated_frames_are_incomplete_or_errors() {
             if cut == 0 {
                 assert!(matches!(res, Ok(None)));
             } else {
-                assert!(matches!(res, Err(ProtocolError::Truncated)), "cut {cut}: {res:?}");
+                assert!(
+                    matches!(res, Err(ProtocolError::Truncated)),
+                    "cut {cut}: {res:?}"
+                );
             }
         }
     }
@@ -100,10 +141,19 @@ fn truncated_frames_are_incomplete_or_errors() {
 fn oversized_length_is_refused_before_allocating() {
     let mut bytes = (MAX_FRAME_LEN + 1).to_le_bytes().to_vec();
     bytes.extend_from_slice(&[0; 16]);
-    assert!(matches!(try_decode::<ClientFrame>(&bytes), Err(ProtocolError::FrameTooLarge { .. })));
-    assert!(matches!(read_frame::<ClientFrame, _>(&mut &bytes[..]), Err(ProtocolError::FrameTooLarge { .. })));
+    assert!(matches!(
+        try_decode::<ClientFrame>(&bytes),
+        Err(ProtocolError::FrameTooLarge { .. })
+    ));
+    assert!(matches!(
+        read_frame::<ClientFrame, _>(&mut &bytes[..]),
+        Err(ProtocolError::FrameTooLarge { .. })
+    ));
     let huge = u32::MAX.to_le_bytes();
-    assert!(matches!(try_decode::<ClientFrame>(&huge), Err(ProtocolError::FrameTooLarge { .. })));
+    assert!(matches!(
+        try_decode::<ClientFrame>(&huge),
+        Err(ProtocolError::FrameTooLarge { .. })
+    ));
 }
 
 #[test]

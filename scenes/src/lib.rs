@@ -85,7 +85,11 @@ pub fn builtin(name: &str) -> Result<Scene, SceneError> {
 }
 
 fn builtin_names() -> String {
-    BUILTIN_SCENES.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+    BUILTIN_SCENES
+        .iter()
+        .map(|(n, _)| *n)
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// A shipped scene by name, or else a scene file by path.

@@ -108,7 +108,10 @@ impl Ctx<'_> {
         if values.iter().all(|v| v.is_finite()) {
             Ok(())
         } else {
-            Err(self.err(span.clone(), format!("{what} must be a finite number (got {values:?})")))
+            Err(self.err(
+                span.clone(),
+                format!("{what} must be a finite number (got {values:?})"),
+            ))
         }
     }
 }
@@ -140,7 +143,10 @@ pub fn parse_scene(text: &str, file: &str) -> Result<Scene, SceneError> {
     ctx.finite(&world_span, "world.min", &world.min)?;
     ctx.finite(&world_span, "world.max", &world.max)?;
     if world.max[0] <= world.min[0] || world.max[1] <= world.min[1] {
-        return Err(ctx.err(world_span, "world.max must be greater than world.min on both axes"));
+        return Err(ctx.err(
+            world_span,
+            "world.max must be greater than world.min on both axes",
+        ));
     }
     let bounds = Bounds {
         min: world.min,
@@ -195,18 +201,30 @@ pub fn parse_scene(text: &str, file: &str) -> Result<Scene, SceneError> {
         let thickness = w.thickness.unwrap_or(DEFAULT_WALL_THICKNESS);
         ctx.finite(&span, "wall thickness", &[thickness])?;
         if thickness <= 0.0 {
-            return Err(ctx.err(span, format!("wall thickness must be positive (got {thickness})")));
+            return Err(ctx.err(
+                span,
+                format!("wall thickness must be positive (got {thickness})"),
+            ));
         }
         if w.points.len() < 2 {
             return Err(ctx.err(span, "a wall needs at least two points"));
         }
         let mut shapes = Vec::new();
         for (k, pair) in w.points.windows(2).enumerate() {
-            ctx.finite(&span, "wall point", &[pair[0][0], pair[0][1], pair[1][0], pair[1][1]])?;
+            ctx.finite(
+                &span,
+                "wall point",
+                &[pair[0][0], pair[0][1], pair[1][0], pair[1][1]],
+            )?;
             let shape = Shape::thick_segment(pair[0], pair[1], thickness).ok_or_else(|| {
                 ctx.err(
                     span.clone(),
-                    format!("wall segment {} has zero length (points {} and {} coincide)", k + 1, k + 1, k + 2),
+                    format!(
+                        "wall segment {} has zero length (points {} and {} coincide)",
+                        k + 1,
+                        k + 1,
+                        k + 2
+                    ),
                 )
             })?;
             shapes.push(shape);
@@ -224,7 +242,10 @@ pub fn parse_scene(text: &str, file: &str) -> Result<Scene, SceneError> {
         ctx.finite(&span, "box size", &b.size)?;
         ctx.finite(&span, "box yaw", &[b.yaw])?;
         if b.size[0] <= 0.0 || b.size[1] <= 0.0 {
-            return Err(ctx.err(span, format!("box size must be positive (got {:?})", b.size)));
+            return Err(ctx.err(
+                span,
+                format!("box size must be positive (got {:?})", b.size),
+            ));
         }
         obstacles.push(Obstacle {
             name: b.name.unwrap_or_else(|| format!("Cuboid{}", i + 1)),
@@ -242,7 +263,10 @@ pub fn parse_scene(text: &str, file: &str) -> Result<Scene, SceneError> {
         ctx.finite(&span, "cylinder center", &c.center)?;
         ctx.finite(&span, "cylinder radius", &[c.radius])?;
         if c.radius <= 0.0 {
-            return Err(ctx.err(span, format!("cylinder radius must be positive (got {})", c.radius)));
+            return Err(ctx.err(
+                span,
+                format!("cylinder radius must be positive (got {})", c.radius),
+            ));
         }
         obstacles.push(Obstacle {
             name: c.name.unwrap_or_else(|| format!("Cylinder{}", i + 1)),
@@ -261,12 +285,18 @@ pub fn parse_scene(text: &str, file: &str) -> Result<Scene, SceneError> {
         let model = match r.model.as_str() {
             "youbot" => RobotModel::YouBot,
             other => {
-                return Err(ctx.err(span, format!("unknown robot model {other:?} (known: \"youbot\")")))
+                return Err(ctx.err(
+                    span,
+                    format!("unknown robot model {other:?} (known: \"youbot\")"),
+                ))
             }
         };
         ctx.finite(&span, "robot pose", &r.pose)?;
         if r.name.is_empty() || r.name.chars().any(|c| c.is_whitespace()) {
-            return Err(ctx.err(span, format!("robot name {:?} must be non-empty, without spaces", r.name)));
+            return Err(ctx.err(
+                span,
+                format!("robot name {:?} must be non-empty, without spaces", r.name),
+            ));
         }
         if robots.iter().any(|o| o.name == r.name) {
             return Err(ctx.err(span, format!("two robots are named {:?}", r.name)));
@@ -281,17 +311,29 @@ pub fn parse_scene(text: &str, file: &str) -> Result<Scene, SceneError> {
         if !bounds.contains(lo) || !bounds.contains(hi) {
             return Err(ctx.err(
                 span,
-                format!("robot {:?} at ({}, {}) is not inside the world bounds", r.name, start.x, start.y),
+                format!(
+                    "robot {:?} at ({}, {}) is not inside the world bounds",
+                    r.name, start.x, start.y
+                ),
             ));
         }
-        if let Some(o) = obstacles.iter().find(|o| o.shapes.iter().any(|s| shapes_overlap(s, &footprint))) {
+        if let Some(o) = obstacles
+            .iter()
+            .find(|o| o.shapes.iter().any(|s| shapes_overlap(s, &footprint)))
+        {
             return Err(ctx.err(
                 span,
                 format!("robot {:?} starts inside obstacle {:?}", r.name, o.name),
             ));
         }
-        if let Some(o) = robots.iter().find(|o| shapes_overlap(&o.model.footprint_at(o.start), &footprint)) {
-            return Err(ctx.err(span, format!("robot {:?} overlaps robot {:?}", r.name, o.name)));
+        if let Some(o) = robots
+            .iter()
+            .find(|o| shapes_overlap(&o.model.footprint_at(o.start), &footprint))
+        {
+            return Err(ctx.err(
+                span,
+                format!("robot {:?} overlaps robot {:?}", r.name, o.name),
+            ));
         }
         robots.push(RobotSpec {
             model,
@@ -301,7 +343,9 @@ pub fn parse_scene(text: &str, file: &str) -> Result<Scene, SceneError> {
     }
 
     Ok(Scene {
-        name: raw.name.unwrap_or_else(|| file.trim_end_matches(".toml").to_string()),
+        name: raw
+            .name
+            .unwrap_or_else(|| file.trim_end_matches(".toml").to_string()),
         description: raw.description,
         bounds,
         time_step,

@@ -108,10 +108,16 @@ impl GroundTruth {
         let half = spec.cell_size() / 2.0;
         for shape in &shapes {
             let (lo, hi) = shape.aabb();
-            let c0 = ((lo[0] - spec.origin[0]) * spec.resolution).floor().max(0.0) as usize;
-            let r0 = ((lo[1] - spec.origin[1]) * spec.resolution).floor().max(0.0) as usize;
-            let c1 = (((hi[0] - spec.origin[0]) * spec.resolution).ceil() as isize).clamp(0, spec.cols as isize) as usize;
-            let r1 = (((hi[1] - spec.origin[1]) * spec.resolution).ceil() as isize).clamp(0, spec.rows as isize) as usize;
+            let c0 = ((lo[0] - spec.origin[0]) * spec.resolution)
+                .floor()
+                .max(0.0) as usize;
+            let r0 = ((lo[1] - spec.origin[1]) * spec.resolution)
+                .floor()
+                .max(0.0) as usize;
+            let c1 = (((hi[0] - spec.origin[0]) * spec.resolution).ceil() as isize)
+                .clamp(0, spec.cols as isize) as usize;
+            let r1 = (((hi[1] - spec.origin[1]) * spec.resolution).ceil() as isize)
+                .clamp(0, spec.rows as isize) as usize;
             for row in r0..r1.min(spec.rows) {
                 for col in c0..c1.min(spec.cols) {
                     if shape.intersects_square(spec.cell_center(col, row), half) {

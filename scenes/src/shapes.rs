@@ -47,7 +47,10 @@ impl Shape {
                 let (s, c) = yaw.sin_cos();
                 let ex = (c * half_extents[0]).abs() + (s * half_extents[1]).abs();
                 let ey = (s * half_extents[0]).abs() + (c * half_extents[1]).abs();
-                ([center[0] - ex, center[1] - ey], [center[0] + ex, center[1] + ey])
+                (
+                    [center[0] - ex, center[1] - ey],
+                    [center[0] + ex, center[1] + ey],
+                )
             }
             Shape::Circle { center, radius } => (
                 [center[0] - radius, center[1] - radius],

@@ -7,8 +7,18 @@ const HEADER: &str = "[world]\nmin = [-5.0, -5.0]\nmax = [5.0, 5.0]\n";
 fn error_of(body: &str) -> (usize, usize, String) {
     let text = format!("{HEADER}{body}");
     match parse_scene(&text, "bad.toml") {
-        Err(SceneError::Syntax { file, line, column, message })
-        | Err(SceneError::Invalid { file, line, column, message }) => {
+        Err(SceneError::Syntax {
+            file,
+            line,
+            column,
+            message,
+        })
+        | Err(SceneError::Invalid {
+            file,
+            line,
+            column,
+            message,
+        }) => {
             assert_eq!(file, "bad.toml");
             (line, column, message)
         }
@@ -33,7 +43,8 @@ fn shipped_scenes_load() {
 
 #[test]
 fn unknown_key_is_located() {
-    let (line, _, msg) = error_of("[[box]]\ncenter = [1.0, 1.0]\nsize = [1.0, 1.0]\ncolour = \"red\"\n");
+    let (line, _, msg) =
+        error_of("[[box]]\ncenter = [1.0, 1.0]\nsize = [1.0, 1.0]\ncolour = \"red\"\n");
     assert_eq!(line, 7, "{msg}");
     assert!(msg.contains("colour"), "{msg}");
 }
@@ -65,9 +76,11 @@ fn robots_inside_obstacles_or_outside_bounds_are_rejected() {
     );
     assert!(msg.contains("inside obstacle"), "{msg}");
     assert!(line >= 8, "{line}");
-    let (_, _, msg) = error_of("[[robot]]\nmodel = \"youbot\"\nname = \"youBot\"\npose = [4.9, 0.0, 0.0]\n");
+    let (_, _, msg) =
+        error_of("[[robot]]\nmodel = \"youbot\"\nname = \"youBot\"\npose = [4.9, 0.0, 0.0]\n");
     assert!(msg.contains("not inside the world bounds"), "{msg}");
-    let (_, _, msg) = error_of("[[robot]]\nmodel = \"tank\"\nname = \"t\"\npose = [0.0, 0.0, 0.0]\n");
+    let (_, _, msg) =
+        error_of("[[robot]]\nmodel = \"tank\"\nname = \"t\"\npose = [0.0, 0.0, 0.0]\n");
     assert!(msg.contains("unknown robot model"), "{msg}");
     let (_, _, msg) = error_of(
         "[[robot]]\nmodel = \"youbot\"\nname = \"a\"\npose = [0.0, 0.0, 0.0]\n[[robot]]\nmodel = \"youbot\"\nname = \"b\"\npose = [0.1, 0.0, 0.0]\n",

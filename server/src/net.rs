@@ -54,7 +54,11 @@ impl ServerConfig {
 /// listener stops, every pending call is answered with
 /// [`ServerFrame::Shutdown`], and the function returns once every connection
 /// task has finished.
-pub async fn run(listener: TcpListener, config: ServerConfig, shutdown: impl Future<Output = ()>) -> Result<()> {
+pub async fn run(
+    listener: TcpListener,
+    config: ServerConfig,
+    shutdown: impl Future<Output = ()>,
+) -> Result<()> {
     let (sim_tx, sim_rx) = std::sync::mpsc::channel();
     let sim_config = config.sim.clone();
     let sim_thread = std::thread::Builder::new()
@@ -108,7 +112,10 @@ pub async fn run(listener: TcpListener, config: ServerConfig, shutdown: impl Fut
     let _ = sim_tx.send(SimMsg::Shutdown);
     drop(sim_tx);
     let drain = async { while tasks.join_next().await.is_some() {} };
-    if tokio::time::timeout(Duration::from_secs(5), drain).await.is_err() {
+    if tokio::time::timeout(Duration::from_secs(5), drain)
+        .await
+        .is_err()
+    {
         warn!("some connections did not close in time");
         tasks.abort_all();
     }
@@ -128,7 +135,9 @@ struct Connection {
     handshake_timeout: Duration,
 }
 
-async fn read_frame(rd: &mut BufReader<tokio::net::tcp::OwnedReadHalf>) -> Result<Option<ClientFrame>> {
+async fn read_frame(
+    rd: &mut BufReader<tokio::net::tcp::OwnedReadHalf>,
+) -> Result<Option<ClientFrame>> {
     let mut header = [0u8; 4];
     match rd.read_exact(&mut header).await {
         Ok(_) => {}
@@ -140,7 +149,9 @@ async fn read_frame(rd: &mut BufReader<tokio::net::tcp::OwnedReadHalf>) -> Resul
     rd.read_exact(&mut body)
         .await
         .map_err(|_| Error::Protocol("connection closed in the middle of a frame".into()))?;
-    simx_protocol::decode_body(&body).map(Some).map_err(|e| Error::Protocol(e.to_string()))
+    simx_protocol::decode_body(&body)
+        .map(Some)
+        .map_err(|e| Error::Protocol(e.to_string()))
 }
 
 async fn write_frame(wr: &mut tokio::net::tcp::OwnedWriteHalf, frame: &ServerFrame) -> Result<()> {
@@ -152,7 +163,13 @@ async fn write_frame(wr: &mut tokio::net::tcp::OwnedWriteHalf, frame: &ServerFra
 impl Connection {
     async fn refuse(&self, stream: TcpStream, reason: &str) {
         let (_, mut wr) = stream.into_split();
-        let _ = write_frame(&mut wr, &ServerFrame::Refused { reason: reason.into() }).await;
+        let _ = write_frame(
+            &mut wr,
+            &ServerFrame::Refused {
+                reason: reason.into(),
+            },
+        )
+        .await;
     }
 
     async fn serve(mut self, stream: TcpStream) -> Result<()> {
@@ -162,35 +179,71 @@ impl Connection {
         let hello = match tokio::time::timeout(self.handshake_timeout, read_frame(&mut rd)).await {
             Err(_) => {
                 let reason = "no handshake within the time-out".to_string();
-                let _ = write_frame(&mut wr, &ServerFrame::Fatal { reason: reason.clone() }).await;
+                let _ = write_frame(
+                    &mut wr,
+                    &ServerFrame::Fatal {
+                        reason: reason.clone(),
+                    },
+                )
+                .await;
                 return Err(Error::Protocol(reason));
             }
             Ok(Err(e)) => {
-                let _ = write_frame(&mut wr, &ServerFrame::Fatal { reason: e.to_string() }).await;
+                let _ = write_frame(
+                    &mut wr,
+                    &ServerFrame::Fatal {
+                        reason: e.to_string(),
+                    },
+                )
+                .await;
                 return Err(e);
             }
             Ok(Ok(None)) => return Ok(()),
             Ok(Ok(Some(f))) => f,
         };
         let name = match hello {
-            ClientFrame::Hello { protocol, version, client_name } => {
+            ClientFrame::Hello {
+                protocol,
+                version,
+                client_name,
+            } => {
                 if protocol != PROTOCOL_NAME || version != PROTOCOL_VERSION {
                     let reason = format!(
                         "client speaks {protocol:?} version {version}; this server speaks {PROTOCOL_NAME:?} version {PROTOCOL_VERSION}"
                     );
-                    write_frame(&mut wr, &ServerFrame::Refused { reason: reason.clone() }).await?;
+                    write_frame(
+                        &mut wr,
+                        &ServerFrame::Refused {
+                            reason: reason.clone(),
+                        },
+                    )
+                    .await?;
                     return Err(Error::Protocol(reason));
                 }
                 client_name
             }
             ClientFrame::Request(_) => {
                 let reason = "the first frame must be Hello".to_string();
-                write_frame(&mut wr, &ServerFrame::Refused { reason: reason.clone() }).await?;
+                write_frame(
+                    &mut wr,
+                    &ServerFrame::Refused {
+                        reason: reason.clone(),
+                    },
+                )
+                .await?;
                 return Err(Error::Protocol(reason));
             }
         };
         let (kill_tx, mut kill_rx) = watch::channel(false);
-        if self.sim.send(SimMsg::Connect { client: self.id, name: name.clone(), kill: kill_tx }).is_err() {
+        if self
+            .sim
+            .send(SimMsg::Connect {
+                client: self.id,
+                name: name.clone(),
+                kill: kill_tx,
+            })
+            .is_err()
+        {
             write_frame(&mut wr, &ServerFrame::Shutdown).await?;
             return Ok(());
         }
@@ -234,16 +287,36 @@ impl Connection {
                 Ok(Some(ClientFrame::Request(r))) => r,
                 Ok(Some(ClientFrame::Hello { .. })) => {
                     let reason = "unexpected second Hello".to_string();
-                    let _ = write_frame(wr, &ServerFrame::Fatal { reason: reason.clone() }).await;
+                    let _ = write_frame(
+                        wr,
+                        &ServerFrame::Fatal {
+                            reason: reason.clone(),
+                        },
+                    )
+                    .await;
                     return Err(Error::Protocol(reason));
                 }
                 Err(e) => {
-                    let _ = write_frame(wr, &ServerFrame::Fatal { reason: e.to_string() }).await;
+                    let _ = write_frame(
+                        wr,
+                        &ServerFrame::Fatal {
+                            reason: e.to_string(),
+                        },
+                    )
+                    .await;
                     return Err(e);
                 }
             };
             let (tx, rx) = oneshot::channel();
-            if self.sim.send(SimMsg::Request { client: self.id, request, reply: tx }).is_err() {
+            if self
+                .sim
+                .send(SimMsg::Request {
+                    client: self.id,
+                    request,
+                    reply: tx,
+                })
+                .is_err()
+            {
                 let _ = write_frame(wr, &ServerFrame::Shutdown).await;
                 return Ok(());
             }
@@ -276,20 +349,26 @@ impl EmbeddedServer {
         std_listener.set_nonblocking(true)?;
         let addr = std_listener.local_addr()?;
         let (stop_tx, stop_rx) = oneshot::channel::<()>();
-        let thread = std::thread::Builder::new().name("simx-server".into()).spawn(move || {
-            let rt = tokio::runtime::Builder::new_multi_thread()
-                .worker_threads(2)
-                .enable_all()
-                .build()?;
-            rt.block_on(async move {
-                let listener = TcpListener::from_std(std_listener)?;
-                run(listener, config, async {
-                    let _ = stop_rx.await;
+        let thread = std::thread::Builder::new()
+            .name("simx-server".into())
+            .spawn(move || {
+                let rt = tokio::runtime::Builder::new_multi_thread()
+                    .worker_threads(2)
+                    .enable_all()
+                    .build()?;
+                rt.block_on(async move {
+                    let listener = TcpListener::from_std(std_listener)?;
+                    run(listener, config, async {
+                        let _ = stop_rx.await;
+                    })
+                    .await
                 })
-                .await
-            })
-        })?;
-        Ok(EmbeddedServer { addr, stop: Some(stop_tx), thread: Some(thread) })
+            })?;
+        Ok(EmbeddedServer {
+            addr,
+            stop: Some(stop_tx),
+            thread: Some(thread),
+        })
     }
 
     /// The address clients connect to.
@@ -307,7 +386,9 @@ impl EmbeddedServer {
             let _ = s.send(());
         }
         match self.thread.take() {
-            Some(t) => t.join().unwrap_or_else(|_| Err(Error::NotAllowed("server thread panicked".into()))),
+            Some(t) => t
+                .join()
+                .unwrap_or_else(|_| Err(Error::NotAllowed("server thread panicked".into()))),
             None => Ok(()),
         }
     }

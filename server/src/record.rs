@@ -158,7 +158,8 @@ impl Recorder {
 
     /// Append one entry.
     pub fn write(&mut self, entry: &RecordEntry) -> Result<()> {
-        let bytes = simx_protocol::encode_frame(entry).map_err(|e| Error::Protocol(e.to_string()))?;
+        let bytes =
+            simx_protocol::encode_frame(entry).map_err(|e| Error::Protocol(e.to_string()))?;
         self.out.write_all(&bytes)?;
         Ok(())
     }
@@ -202,7 +203,10 @@ pub fn replay(path: &Path) -> Result<ReplayOutcome> {
             header.version
         )));
     }
-    let scene = simx_scenes::parse_scene(&header.scene_source, &format!("{} (recorded)", header.scene_name))?;
+    let scene = simx_scenes::parse_scene(
+        &header.scene_source,
+        &format!("{} (recorded)", header.scene_name),
+    )?;
     let mut world = World::new(Arc::new(scene), header.seed);
     let mut steps = 0;
     while let Some(entry) = read_frame::<RecordEntry, _>(&mut input).map_err(bad)? {

@@ -12,7 +12,8 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use simx_protocol::{
-    Call, CallResult, Command, HokuyoScan, Reply, ReplyHeader, Request, ServerFrame, Value, WireMode,
+    Call, CallResult, Command, HokuyoScan, Reply, ReplyHeader, Request, ServerFrame, Value,
+    WireMode,
 };
 use simx_scenes::Scene;
 use tokio::sync::{oneshot, watch};
@@ -139,7 +140,11 @@ pub fn run_sim(config: SimConfig, rx: Receiver<SimMsg>) -> Result<()> {
         None => None,
     };
     let mut sim = Sim {
-        state: if config.autostart { RunState::Running } else { RunState::Stopped },
+        state: if config.autostart {
+            RunState::Running
+        } else {
+            RunState::Stopped
+        },
         world,
         epoch: 0,
         clients: BTreeMap::new(),
@@ -157,7 +162,9 @@ pub fn run_sim(config: SimConfig, rx: Receiver<SimMsg>) -> Result<()> {
                 Err(TryRecvError::Disconnected) => break,
             }
         } else {
-            let wait = sim.next_deadline().map(|d| d.saturating_duration_since(Instant::now()));
+            let wait = sim
+                .next_deadline()
+                .map(|d| d.saturating_duration_since(Instant::now()));
             match wait {
                 Some(w) => match rx.recv_timeout(w) {
                     Ok(m) => Some(m),
@@ -187,7 +194,9 @@ impl Sim {
     }
 
     fn free_running(&self) -> bool {
-        self.state == RunState::Running && !self.any_synchronous() && self.config.pacing != Pacing::Sync
+        self.state == RunState::Running
+            && !self.any_synchronous()
+            && self.config.pacing != Pacing::Sync
     }
 
     fn next_deadline(&self) -> Option<Instant> {
@@ -219,7 +228,11 @@ impl Sim {
                     },
                 );
             }
-            SimMsg::Request { client, request, reply } => self.request(client, request, reply),
+            SimMsg::Request {
+                client,
+                request,
+                reply,
+            } => self.request(client, request, reply),
             SimMsg::Disconnect { client } => self.remove_client(client, "disconnected"),
             SimMsg::Shutdown => {}
         }
@@ -235,7 +248,9 @@ impl Sim {
 
     fn request(&mut self, client: u32, request: Request, reply: oneshot::Sender<ServerFrame>) {
         let Some(state) = self.clients.get_mut(&client) else {
-            let _ = reply.send(ServerFrame::Fatal { reason: "unknown client".into() });
+            let _ = reply.send(ServerFrame::Fatal {
+                reason: "unknown client".into(),
+            });
             return;
         };
         state.last_activity = Instant::now();
@@ -256,7 +271,12 @@ impl Sim {
         }
         if let Some(trigger_index) = trigger_index {
             if let Some(state) = self.clients.get_mut(&client) {
-                state.pending = Some(Pending { seq: request.seq, trigger_index, results, reply });
+                state.pending = Some(Pending {
+                    seq: request.seq,
+                    trigger_index,
+                    results,
+                    reply,
+                });
             }
         } else {
             let frame = self.make_reply(client, request.seq, results);
@@ -276,7 +296,10 @@ impl Sim {
             }
             WireMode::Stream => {
                 if !cmd.call.is_streamable() {
-                    return (CallResult::Err(format!("{:?} cannot be streamed", cmd.call.key().kind)), false);
+                    return (
+                        CallResult::Err(format!("{:?} cannot be streamed", cmd.call.key().kind)),
+                        false,
+                    );
                 }
                 if let Some(c) = self.clients.get_mut(&client) {
                     let key = cmd.call.key();
@@ -301,12 +324,17 @@ impl Sim {
     fn trigger(&mut self, client: u32) -> std::result::Result<(), String> {
         let synchronous = self.clients.get(&client).is_some_and(|c| c.synchronous);
         if !synchronous {
-            return Err("synchronous mode is not enabled for this client: call synchronous(true) first".into());
+            return Err(
+                "synchronous mode is not enabled for this client: call synchronous(true) first"
+                    .into(),
+            );
         }
         match self.state {
             RunState::Running => Ok(()),
             RunState::Paused => Err("the simulation is paused".into()),
-            RunState::Stopped => Err("the simulation is not running: call start_simulation first".into()),
+            RunState::Stopped => {
+                Err("the simulation is not running: call start_simulation first".into())
+            }
         }
     }
 
@@ -314,7 +342,11 @@ impl Sim {
         command.apply(&mut self.world)?;
         self.digest = None;
         if let Some(rec) = &mut self.recorder {
-            rec.write(&RecordEntry::Apply { step: self.world.steps(), client, command })?;
+            rec.write(&RecordEntry::Apply {
+                step: self.world.steps(),
+                client,
+                command,
+            })?;
         }
         Ok(Value::None)
     }
@@ -334,26 +366,36 @@ impl Sim {
     }
 
     fn robot_for(&self, handle: i32) -> Result<usize> {
-        self.world.robot_of(handle)?.ok_or_else(|| Error::WrongKind {
-            handle,
-            name: self.world.objects()[handle as usize].name.clone(),
-            expected: "a robot or a robot part",
-        })
+        self.world
+            .robot_of(handle)?
+            .ok_or_else(|| Error::WrongKind {
+                handle,
+                name: self.world.objects()[handle as usize].name.clone(),
+                expected: "a robot or a robot part",
+            })
     }
 
     fn call(&mut self, client: u32, call: &Call) -> Result<Value> {
         let w = &self.world;
         Ok(match call {
             Call::GetObjectHandle { name } => Value::Handle(w.handle_of(name)?),
-            Call::GetObjectPosition { object, relative_to } => {
-                Value::Vec3(position_of(&w.relative_frame(*object, *relative_to)?))
-            }
-            Call::GetObjectOrientation { object, relative_to } => {
-                Value::Vec3(euler_of(&w.relative_frame(*object, *relative_to)?))
-            }
+            Call::GetObjectPosition {
+                object,
+                relative_to,
+            } => Value::Vec3(position_of(&w.relative_frame(*object, *relative_to)?)),
+            Call::GetObjectOrientation {
+                object,
+                relative_to,
+            } => Value::Vec3(euler_of(&w.relative_frame(*object, *relative_to)?)),
             Call::SetJointTargetVelocity { joint, velocity } => {
                 self.check_claim(client, *joint)?;
-                return self.apply(client, WorldCommand::SetJointTargetVelocity { joint: *joint, velocity: *velocity });
+                return self.apply(
+                    client,
+                    WorldCommand::SetJointTargetVelocity {
+                        joint: *joint,
+                        velocity: *velocity,
+                    },
+                );
             }
             Call::GetJointPosition { joint } => Value::Float(w.joint_position(*joint)?),
             Call::ReadVisionSensor { sensor } => {
@@ -374,35 +416,74 @@ impl Sim {
                     range_max: w.beam_fan().range,
                 })
             }
-            Call::GetIntegerSignal { name } => Value::Int(*w.signals.ints.get(name).ok_or_else(|| Error::NoSignal {
-                kind: "integer",
-                name: name.clone(),
-            })?),
-            Call::GetFloatSignal { name } => Value::Float(*w.signals.floats.get(name).ok_or_else(|| Error::NoSignal {
-                kind: "float",
-                name: name.clone(),
-            })?),
-            Call::GetStringSignal { name } => {
-                Value::Bytes(w.signals.strings.get(name).cloned().ok_or_else(|| Error::NoSignal {
-                    kind: "string",
+            Call::GetIntegerSignal { name } => {
+                Value::Int(*w.signals.ints.get(name).ok_or_else(|| Error::NoSignal {
+                    kind: "integer",
                     name: name.clone(),
                 })?)
             }
-            Call::SetIntegerSignal { name, value } => {
-                return self.apply(client, WorldCommand::SetIntSignal { name: name.clone(), value: *value })
+            Call::GetFloatSignal { name } => {
+                Value::Float(*w.signals.floats.get(name).ok_or_else(|| Error::NoSignal {
+                    kind: "float",
+                    name: name.clone(),
+                })?)
             }
-            Call::ClearIntegerSignal { name } => return self.apply(client, WorldCommand::ClearIntSignal { name: name.clone() }),
+            Call::GetStringSignal { name } => {
+                Value::Bytes(w.signals.strings.get(name).cloned().ok_or_else(|| {
+                    Error::NoSignal {
+                        kind: "string",
+                        name: name.clone(),
+                    }
+                })?)
+            }
+            Call::SetIntegerSignal { name, value } => {
+                return self.apply(
+                    client,
+                    WorldCommand::SetIntSignal {
+                        name: name.clone(),
+                        value: *value,
+                    },
+                )
+            }
+            Call::ClearIntegerSignal { name } => {
+                return self.apply(client, WorldCommand::ClearIntSignal { name: name.clone() })
+            }
             Call::SetFloatSignal { name, value } => {
                 if !value.is_finite() {
-                    return Err(Error::NotFinite { what: "float signal", value: *value });
+                    return Err(Error::NotFinite {
+                        what: "float signal",
+                        value: *value,
+                    });
                 }
-                return self.apply(client, WorldCommand::SetFloatSignal { name: name.clone(), value: *value });
+                return self.apply(
+                    client,
+                    WorldCommand::SetFloatSignal {
+                        name: name.clone(),
+                        value: *value,
+                    },
+                );
             }
-            Call::ClearFloatSignal { name } => return self.apply(client, WorldCommand::ClearFloatSignal { name: name.clone() }),
+            Call::ClearFloatSignal { name } => {
+                return self.apply(
+                    client,
+                    WorldCommand::ClearFloatSignal { name: name.clone() },
+                )
+            }
             Call::SetStringSignal { name, value } => {
-                return self.apply(client, WorldCommand::SetStringSignal { name: name.clone(), value: value.clone() })
+                return self.apply(
+                    client,
+                    WorldCommand::SetStringSignal {
+                        name: name.clone(),
+                        value: value.clone(),
+                    },
+                )
             }
-            Call::ClearStringSignal { name } => return self.apply(client, WorldCommand::ClearStringSignal { name: name.clone() }),
+            Call::ClearStringSignal { name } => {
+                return self.apply(
+                    client,
+                    WorldCommand::ClearStringSignal { name: name.clone() },
+                )
+            }
             Call::StartSimulation => {
                 if self.state != RunState::Running {
                     self.state = RunState::Running;
@@ -412,7 +493,9 @@ impl Sim {
             }
             Call::PauseSimulation => {
                 if self.state == RunState::Stopped {
-                    return Err(Error::NotAllowed("cannot pause: the simulation is not running".into()));
+                    return Err(Error::NotAllowed(
+                        "cannot pause: the simulation is not running".into(),
+                    ));
                 }
                 self.state = RunState::Paused;
                 Value::None
@@ -431,12 +514,18 @@ impl Sim {
             }
             Call::SynchronousTrigger => unreachable!("handled in execute"),
             Call::Ping => Value::None,
-            Call::GetDigest => Value::Digest { step: self.world.steps(), digest: self.digest() },
+            Call::GetDigest => Value::Digest {
+                step: self.world.steps(),
+                digest: self.digest(),
+            },
             Call::ClaimRobot { robot } => {
                 let r = self.robot_for(*robot)?;
                 match self.claims.get(&r) {
                     Some(&owner) if owner != client => {
-                        return Err(Error::Claimed { robot: self.world.scene().robots[r].name.clone(), owner })
+                        return Err(Error::Claimed {
+                            robot: self.world.scene().robots[r].name.clone(),
+                            owner,
+                        })
                     }
                     _ => {
                         self.claims.insert(r, client);
@@ -495,11 +584,21 @@ impl Sim {
         if let Some(c) = self.clients.get_mut(&client) {
             c.streams_sent_step = Some(now);
         }
-        ServerFrame::Reply(Reply { seq, header, results, streams })
+        ServerFrame::Reply(Reply {
+            seq,
+            header,
+            results,
+            streams,
+        })
     }
 
     fn fail_pending(&mut self, why: &str) {
-        let ids: Vec<u32> = self.clients.iter().filter(|(_, c)| c.pending.is_some()).map(|(id, _)| *id).collect();
+        let ids: Vec<u32> = self
+            .clients
+            .iter()
+            .filter(|(_, c)| c.pending.is_some())
+            .map(|(id, _)| *id)
+            .collect();
         for id in ids {
             if let Some(mut p) = self.clients.get_mut(&id).and_then(|c| c.pending.take()) {
                 p.results[p.trigger_index] = CallResult::Err(why.to_string());
@@ -524,7 +623,12 @@ impl Sim {
             };
             if ready {
                 self.step();
-                let ids: Vec<u32> = self.clients.iter().filter(|(_, c)| c.pending.is_some()).map(|(id, _)| *id).collect();
+                let ids: Vec<u32> = self
+                    .clients
+                    .iter()
+                    .filter(|(_, c)| c.pending.is_some())
+                    .map(|(id, _)| *id)
+                    .collect();
                 for id in ids {
                     if let Some(p) = self.clients.get_mut(&id).and_then(|c| c.pending.take()) {
                         let frame = self.make_reply(id, p.seq, p.results);
@@ -560,11 +664,16 @@ impl Sim {
         let stalled: Vec<u32> = self
             .clients
             .iter()
-            .filter(|(_, c)| c.synchronous && c.pending.is_none() && c.last_activity.elapsed() > timeout)
+            .filter(|(_, c)| {
+                c.synchronous && c.pending.is_none() && c.last_activity.elapsed() > timeout
+            })
             .map(|(id, _)| *id)
             .collect();
         for id in stalled {
-            warn!(client = id, "synchronous client did not trigger within the time-out: dropping it");
+            warn!(
+                client = id,
+                "synchronous client did not trigger within the time-out: dropping it"
+            );
             self.remove_client(id, "timed out at the barrier");
         }
     }
@@ -574,7 +683,10 @@ impl Sim {
         let digest = self.world.digest();
         self.digest = Some(digest);
         if let Some(rec) = &mut self.recorder {
-            if let Err(e) = rec.write(&RecordEntry::Step { step: self.world.steps(), digest }) {
+            if let Err(e) = rec.write(&RecordEntry::Step {
+                step: self.world.steps(),
+                digest,
+            }) {
                 warn!(error = %e, "recording failed; recording stops");
                 self.recorder = None;
             }
@@ -615,5 +727,8 @@ fn vision_packets(points: &[[f64; 4]], range: f64) -> Value {
         second.extend(p.iter().map(|v| *v as f32));
     }
     let detection = points.iter().any(|p| p[3] < range * 0.99998);
-    Value::Vision { detection, packets: vec![first, second] }
+    Value::Vision {
+        detection,
+        packets: vec![first, second],
+    }
 }

@@ -14,7 +14,9 @@ const USAGE: &str = "usage: simx-server [--scene NAME|FILE] [--port P] [--bind A
 
 fn main() -> anyhow::Result<()> {
     tracing_subscriber::fmt()
-        .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()))
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()),
+        )
         .with_writer(std::io::stderr)
         .init();
     let mut scene = simx_scenes::DEFAULT_SCENE.to_string();
@@ -29,10 +31,17 @@ fn main() -> anyhow::Result<()> {
     let mut replay_file: Option<PathBuf> = None;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
-        let mut value = || args.next().with_context(|| format!("{a} needs a value\n{USAGE}"));
+        let mut value = || {
+            args.next()
+                .with_context(|| format!("{a} needs a value\n{USAGE}"))
+        };
         match a.as_str() {
             "--scene" => scene = value()?,
-            "--port" => port = value()?.parse().context("--port takes a number from 0 to 65535")?,
+            "--port" => {
+                port = value()?
+                    .parse()
+                    .context("--port takes a number from 0 to 65535")?
+            }
             "--bind" => bind = value()?,
             "--mode" => {
                 pacing = match value()?.as_str() {
@@ -70,10 +79,17 @@ fn main() -> anyhow::Result<()> {
         let started = std::time::Instant::now();
         match replay(&file).with_context(|| format!("replaying {}", file.display()))? {
             ReplayOutcome::Ok { steps } => {
-                println!("replay ok: {steps} steps ({:.3} s)", started.elapsed().as_secs_f64());
+                println!(
+                    "replay ok: {steps} steps ({:.3} s)",
+                    started.elapsed().as_secs_f64()
+                );
                 return Ok(());
             }
-            ReplayOutcome::Diverged { step, recorded, replayed } => {
+            ReplayOutcome::Diverged {
+                step,
+                recorded,
+                replayed,
+            } => {
                 eprintln!("replay diverged at step {step}: recorded digest {recorded:016x}, replayed {replayed:016x}");
                 std::process::exit(1);
             }
@@ -87,7 +103,9 @@ fn main() -> anyhow::Result<()> {
     config.sim.client_timeout = Duration::from_secs_f64(timeout);
     config.sim.autostart = autostart;
     config.sim.record = record;
-    let rt = tokio::runtime::Builder::new_multi_thread().enable_all().build()?;
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()?;
     rt.block_on(async move {
         let listener = tokio::net::TcpListener::bind((bind.as_str(), port))
             .await

@@ -52,7 +52,11 @@ mod tests {
 
     #[test]
     fn euler_round_trip() {
-        for e in [[0.0, 0.0, 1.0], [std::f64::consts::FRAC_PI_2, -1.0472, 0.0], [0.3, -0.2, 2.5]] {
+        for e in [
+            [0.0, 0.0, 1.0],
+            [std::f64::consts::FRAC_PI_2, -1.0, 0.0],
+            [0.3, -0.2, 2.5],
+        ] {
             let f = frame_from_euler([1.0, 2.0, 3.0], e);
             let back = euler_of(&f);
             for k in 0..3 {

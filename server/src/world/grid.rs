@@ -29,7 +29,9 @@ impl SpatialGrid {
         }
         let area = ((hi[0] - lo[0]) * (hi[1] - lo[1])).max(1.0);
         // About two items per cell, within sane limits.
-        let cell = (2.0 * area / boxes.len().max(1) as f64).sqrt().clamp(0.5, 8.0);
+        let cell = (2.0 * area / boxes.len().max(1) as f64)
+            .sqrt()
+            .clamp(0.5, 8.0);
         let cols = (((hi[0] - lo[0]) / cell).ceil() as usize).max(1);
         let rows = (((hi[1] - lo[1]) / cell).ceil() as usize).max(1);
         let mut grid = SpatialGrid {
@@ -70,7 +72,9 @@ impl SpatialGrid {
     }
 
     fn cell_range(&self, lo: Vec2, hi: Vec2) -> (usize, usize, usize, usize) {
-        let f = |v: f64, o: f64, n: usize| ((v - o) / self.cell).floor().clamp(0.0, (n - 1) as f64) as usize;
+        let f = |v: f64, o: f64, n: usize| {
+            ((v - o) / self.cell).floor().clamp(0.0, (n - 1) as f64) as usize
+        };
         (
             f(lo[0], self.origin[0], self.cols),
             f(lo[1], self.origin[1], self.rows),

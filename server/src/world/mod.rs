@@ -387,8 +387,8 @@ impl World {
         }
         let r = &mut self.robots[i];
         r.wheel_speeds = speeds;
-        for k in 0..4 {
-            r.wheel_angles[k] = wrap_joint(r.wheel_angles[k] + speeds[k] * dt);
+        for (angle, speed) in r.wheel_angles.iter_mut().zip(speeds) {
+            *angle = wrap_joint(*angle + speed * dt);
         }
         r.twist = twist;
         r.pose = Pose2 {
@@ -417,8 +417,14 @@ impl World {
             corners.iter().map(|c| c[1]).fold(f64::INFINITY, f64::min),
         ];
         let hi = [
-            corners.iter().map(|c| c[0]).fold(f64::NEG_INFINITY, f64::max),
-            corners.iter().map(|c| c[1]).fold(f64::NEG_INFINITY, f64::max),
+            corners
+                .iter()
+                .map(|c| c[0])
+                .fold(f64::NEG_INFINITY, f64::max),
+            corners
+                .iter()
+                .map(|c| c[1])
+                .fold(f64::NEG_INFINITY, f64::max),
         ];
         self.scratch.dedup.begin(self.statics.len());
         self.scratch.near.clear();
@@ -468,7 +474,10 @@ impl World {
             let dy = other.pose.y - o[1];
             let reach = range + other.model.footprint_radius();
             if dx * dx + dy * dy <= reach * reach {
-                Primitive::push_shape(&other.model.footprint_at(other.pose), &mut self.scratch.dynamic);
+                Primitive::push_shape(
+                    &other.model.footprint_at(other.pose),
+                    &mut self.scratch.dynamic,
+                );
             }
         }
         let mut ranges = self.robots[i]
@@ -477,8 +486,14 @@ impl World {
             .map(|s| s.ranges)
             .unwrap_or_default();
         ranges.resize(self.fan.len(), range);
-        self.caster
-            .cast_fan(&self.fan, o, pose.yaw, &self.scratch.dynamic, &mut self.scratch.cast, &mut ranges);
+        self.caster.cast_fan(
+            &self.fan,
+            o,
+            pose.yaw,
+            &self.scratch.dynamic,
+            &mut self.scratch.cast,
+            &mut ranges,
+        );
         if self.scene.laser.noise {
             for d in ranges.iter_mut() {
                 if *d < range {
@@ -509,7 +524,13 @@ impl World {
             for v in [r.pose.x, r.pose.y, r.pose.yaw] {
                 h.f64(v);
             }
-            for v in r.wheel_targets.iter().chain(&r.wheel_speeds).chain(&r.wheel_angles).chain(&r.arm_targets) {
+            for v in r
+                .wheel_targets
+                .iter()
+                .chain(&r.wheel_speeds)
+                .chain(&r.wheel_angles)
+                .chain(&r.arm_targets)
+            {
                 h.f64(*v);
             }
             for v in [r.twist.vx, r.twist.vy, r.twist.omega] {

@@ -56,7 +56,10 @@ impl Primitive {
 
     fn aabb(&self) -> (Vec2, Vec2) {
         match *self {
-            Primitive::Edge { a, b } => ([a[0].min(b[0]), a[1].min(b[1])], [a[0].max(b[0]), a[1].max(b[1])]),
+            Primitive::Edge { a, b } => (
+                [a[0].min(b[0]), a[1].min(b[1])],
+                [a[0].max(b[0]), a[1].max(b[1])],
+            ),
             Primitive::Circle { center, radius } => (
                 [center[0] - radius, center[1] - radius],
                 [center[0] + radius, center[1] + radius],
@@ -131,8 +134,18 @@ impl Primitive {
 /// The four corners of a rectangle, counter-clockwise.
 pub fn rect_corners(center: Vec2, half: Vec2, yaw: f64) -> [Vec2; 4] {
     let (s, c) = yaw.sin_cos();
-    let local = [[-half[0], -half[1]], [half[0], -half[1]], [half[0], half[1]], [-half[0], half[1]]];
-    local.map(|p| [center[0] + c * p[0] - s * p[1], center[1] + s * p[0] + c * p[1]])
+    let local = [
+        [-half[0], -half[1]],
+        [half[0], -half[1]],
+        [half[0], half[1]],
+        [-half[0], half[1]],
+    ];
+    local.map(|p| {
+        [
+            center[0] + c * p[0] - s * p[1],
+            center[1] + s * p[0] + c * p[1],
+        ]
+    })
 }
 
 /// Wrap an angle to [−π, π), radians.
@@ -274,7 +287,9 @@ impl RayCaster {
             .iter()
             .filter_map(|p| p.ray_hit(o, d))
             .filter(|t| *t <= max_range)
-            .fold(None, |best: Option<f64>, t| Some(best.map_or(t, |b| b.min(t))))
+            .fold(None, |best: Option<f64>, t| {
+                Some(best.map_or(t, |b| b.min(t)))
+            })
     }
 
     /// Cast the whole fan of a sensor at world position `origin`, robot yaw
@@ -295,17 +310,25 @@ impl RayCaster {
         let (s, c) = yaw.sin_cos();
         let mut world_dirs = std::mem::take(&mut scratch.world_dirs);
         world_dirs.clear();
-        world_dirs.extend(fan.dirs.iter().map(|d| [c * d[0] - s * d[1], s * d[0] + c * d[1]]));
+        world_dirs.extend(
+            fan.dirs
+                .iter()
+                .map(|d| [c * d[0] - s * d[1], s * d[0] + c * d[1]]),
+        );
 
         scratch.dedup.begin(self.prims.len());
         scratch.candidates.clear();
         let r = fan.range;
         let (dedup, candidates) = (&mut scratch.dedup, &mut scratch.candidates);
-        self.grid.query([origin[0] - r, origin[1] - r], [origin[0] + r, origin[1] + r], |i| {
-            if dedup.first(i) {
-                candidates.push(i);
-            }
-        });
+        self.grid.query(
+            [origin[0] - r, origin[1] - r],
+            [origin[0] + r, origin[1] + r],
+            |i| {
+                if dedup.first(i) {
+                    candidates.push(i);
+                }
+            },
+        );
         for &i in &scratch.candidates {
             cast_primitive(&self.prims[i as usize], fan, origin, yaw, &world_dirs, out);
         }
@@ -358,12 +381,17 @@ mod tests {
         // At 45° the ray enters through the near face at y = 2.5: misses the box (y extent ±1).
         let d = std::f64::consts::FRAC_1_SQRT_2;
         assert!(caster.cast_ray_brute([0.0, 0.0], [d, d], 5.0).is_none());
-        assert!(caster.cast_ray_brute([0.0, 0.0], [-1.0, 0.0], 5.0).is_none());
+        assert!(caster
+            .cast_ray_brute([0.0, 0.0], [-1.0, 0.0], 5.0)
+            .is_none());
     }
 
     #[test]
     fn ray_against_circle() {
-        let c = Primitive::Circle { center: [2.0, 0.0], radius: 0.5 };
+        let c = Primitive::Circle {
+            center: [2.0, 0.0],
+            radius: 0.5,
+        };
         assert!((c.ray_hit([0.0, 0.0], [1.0, 0.0]).unwrap() - 1.5).abs() < 1e-12);
         assert!(c.ray_hit([0.0, 0.0], [0.0, 1.0]).is_none());
     }
@@ -386,7 +414,10 @@ mod tests {
                 continue;
             }
             if i % 3 == 0 {
-                shapes.push(Shape::Circle { center: [cx, cy], radius: 0.1 + next() * 0.4 });
+                shapes.push(Shape::Circle {
+                    center: [cx, cy],
+                    radius: 0.1 + next() * 0.4,
+                });
             } else {
                 shapes.push(Shape::Rect {
                     center: [cx, cy],
@@ -407,7 +438,10 @@ mod tests {
                 let d = fan.direction(i);
                 let wd = [c * d[0] - s * d[1], s * d[0] + c * d[1]];
                 let want = caster.cast_ray_brute(o, wd, 5.0).unwrap_or(5.0);
-                assert!((got - want).abs() < 1e-9, "yaw {yaw} beam {i}: {got} vs {want}");
+                assert!(
+                    (got - want).abs() < 1e-9,
+                    "yaw {yaw} beam {i}: {got} vs {want}"
+                );
             }
         }
     }

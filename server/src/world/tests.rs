@@ -92,28 +92,43 @@ fn relative_frames_of_the_hokuyo_sensors() {
     let s1 = w.handle_of("fastHokuyo_sensor1").unwrap();
     let f = w.relative_frame(s1, center).unwrap();
     let e = frames::euler_of(&f);
-    assert!((e[0] - std::f64::consts::FRAC_PI_2).abs() < 1e-9 && (e[1] + std::f64::consts::FRAC_PI_3).abs() < 1e-9);
+    assert!(
+        (e[0] - std::f64::consts::FRAC_PI_2).abs() < 1e-9
+            && (e[1] + std::f64::consts::FRAC_PI_3).abs() < 1e-9
+    );
     let p = frames::position_of(&f);
     assert!((p[1] + 0.23).abs() < 1e-12);
     assert!(matches!(w.handle_of("nope"), Err(Error::UnknownName(_))));
     assert!(matches!(w.frame_of(9999), Err(Error::UnknownHandle(9999))));
     let mut w = w;
-    assert!(matches!(w.set_joint_target_velocity(center, 1.0), Err(Error::WrongKind { .. })));
+    assert!(matches!(
+        w.set_joint_target_velocity(center, 1.0),
+        Err(Error::WrongKind { .. })
+    ));
     let fl = w.handle_of("rollingJoint_fl").unwrap();
-    assert!(matches!(w.set_joint_target_velocity(fl, f64::NAN), Err(Error::NotFinite { .. })));
+    assert!(matches!(
+        w.set_joint_target_velocity(fl, f64::NAN),
+        Err(Error::NotFinite { .. })
+    ));
 }
 
 fn scripted_run(scene: Arc<Scene>, seed: u64, steps: usize) -> Vec<u64> {
     let mut w = World::new(scene, seed);
     w.signals.ints.insert(HOKUYO_SIGNAL.into(), 2);
-    let names: Vec<String> = w.scene().robots.iter().map(|r| r.name_suffix().to_string()).collect();
+    let names: Vec<String> = w
+        .scene()
+        .robots
+        .iter()
+        .map(|r| r.name_suffix().to_string())
+        .collect();
     let mut digests = Vec::new();
     for k in 0..steps {
         for (r, suffix) in names.iter().enumerate() {
             let hs = wheel_handles(&w, suffix);
             let phase = (k as f64 * 0.05 + r as f64).sin();
             for (j, h) in hs.iter().enumerate() {
-                w.set_joint_target_velocity(*h, 6.0 * phase + j as f64).unwrap();
+                w.set_joint_target_velocity(*h, 6.0 * phase + j as f64)
+                    .unwrap();
             }
         }
         w.step();
@@ -133,7 +148,10 @@ fn two_runs_give_the_same_digest_at_every_step() {
 
 #[test]
 fn noise_with_another_seed_gives_other_digests() {
-    let text = builtin("thesis_room").unwrap().source.replace("noise = false", "noise = true");
+    let text = builtin("thesis_room")
+        .unwrap()
+        .source
+        .replace("noise = false", "noise = true");
     let noisy = Arc::new(parse_scene(&text, "noisy.toml").unwrap());
     assert!(noisy.laser.noise);
     let a = scripted_run(noisy.clone(), 1, 20);

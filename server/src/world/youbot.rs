@@ -86,26 +86,47 @@ mod tests {
     #[test]
     fn pure_forward_towards_the_sensors() {
         // TRS "forward" is −y: all four joints turn positively.
-        let q = wheels_from_twist(BodyTwist { vx: 0.0, vy: -0.5, omega: 0.0 });
+        let q = wheels_from_twist(BodyTwist {
+            vx: 0.0,
+            vy: -0.5,
+            omega: 0.0,
+        });
         assert!(q.iter().all(|w| close(*w, 10.0)), "{q:?}");
         let t = twist_from_wheels(q);
-        assert!(close(t.vx, 0.0) && close(t.vy, -0.5) && close(t.omega, 0.0), "{t:?}");
+        assert!(
+            close(t.vx, 0.0) && close(t.vy, -0.5) && close(t.omega, 0.0),
+            "{t:?}"
+        );
     }
 
     #[test]
     fn pure_sideways_to_plus_x() {
-        let q = wheels_from_twist(BodyTwist { vx: 0.3, vy: 0.0, omega: 0.0 });
+        let q = wheels_from_twist(BodyTwist {
+            vx: 0.3,
+            vy: 0.0,
+            omega: 0.0,
+        });
         // fl and rr turn backwards, rl and fr forwards.
-        assert!(close(q[0], -6.0) && close(q[1], 6.0) && close(q[2], -6.0) && close(q[3], 6.0), "{q:?}");
+        assert!(
+            close(q[0], -6.0) && close(q[1], 6.0) && close(q[2], -6.0) && close(q[3], 6.0),
+            "{q:?}"
+        );
         let t = twist_from_wheels(q);
         assert!(close(t.vx, 0.3) && close(t.vy, 0.0) && close(t.omega, 0.0));
     }
 
     #[test]
     fn pure_rotation_counter_clockwise() {
-        let q = wheels_from_twist(BodyTwist { vx: 0.0, vy: 0.0, omega: 0.5 });
+        let q = wheels_from_twist(BodyTwist {
+            vx: 0.0,
+            vy: 0.0,
+            omega: 0.5,
+        });
         let r = 0.5 * A_PLUS_B / WHEEL_RADIUS;
-        assert!(close(q[0], r) && close(q[1], r) && close(q[2], -r) && close(q[3], -r), "{q:?}");
+        assert!(
+            close(q[0], r) && close(q[1], r) && close(q[2], -r) && close(q[3], -r),
+            "{q:?}"
+        );
         let t = twist_from_wheels(q);
         assert!(close(t.omega, 0.5) && close(t.vx, 0.0) && close(t.vy, 0.0));
     }

@@ -1,0 +1,8 @@
+//! Shared pieces of the simx command-line tools.
+
+/// Parse the value of a flag, with a message that names the flag.
+pub fn parse<T: std::str::FromStr>(flag: &str, value: Option<String>) -> anyhow::Result<T> {
+    let v = value.ok_or_else(|| anyhow::anyhow!("{flag} needs a value"))?;
+    v.parse()
+        .map_err(|_| anyhow::anyhow!("{flag}: cannot parse {v:?}"))
+}

@@ -1,0 +1,33 @@
+//! Helpers for the integration tests: start a real server on a free loopback port.
+
+use std::sync::Arc;
+use std::time::Duration;
+
+use simx_client::Simx;
+use simx_server::{EmbeddedServer, Pacing, ServerConfig};
+
+/// A server for `scene` in synchronous pacing, with a short client time-out.
+pub fn spawn_server(scene: &str) -> EmbeddedServer {
+    spawn_with(scene, |_| {})
+}
+
+/// A server for `scene`, with `tweak` applied to its configuration.
+pub fn spawn_with(scene: &str, tweak: impl FnOnce(&mut ServerConfig)) -> EmbeddedServer {
+    let scene = Arc::new(simx_scenes::builtin(scene).expect("shipped scene"));
+    let mut config = ServerConfig::new(scene);
+    config.sim.pacing = Pacing::Sync;
+    config.sim.client_timeout = Duration::from_secs(2);
+    tweak(&mut config);
+    EmbeddedServer::start(config).expect("server starts")
+}
+
+/// A connected client.
+pub fn connect(server: &EmbeddedServer, name: &str) -> Simx {
+    Simx::start(
+        &server.addr().to_string(),
+        true,
+        Duration::from_secs(5),
+        name,
+    )
+    .expect("client connects")
+}

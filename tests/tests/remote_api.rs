@@ -1,0 +1,279 @@
+//! Every call and opmode against a real server over TCP.
+
+use std::io::{Read, Write};
+use std::time::Duration;
+
+use simx_client::trs::{youbot_drive, youbot_hokuyo, youbot_hokuyo_init, youbot_init};
+use simx_client::{OpMode, ReturnCode, Simx};
+use simx_protocol::{encode_frame, ClientFrame, ServerFrame};
+use simx_tests::{connect, spawn_server};
+
+#[test]
+fn handles_positions_and_orientations() {
+    let server = spawn_server("multi_robot");
+    let mut c = connect(&server, "t");
+    let (rc, robot) = c.get_object_handle("youBot#0", OpMode::OneshotWait);
+    assert_eq!(rc, ReturnCode::OK);
+    let (rc, p) = c.get_object_position(robot, -1, OpMode::OneshotWait);
+    assert_eq!(rc, ReturnCode::OK);
+    assert!((p[0] - 3.5).abs() < 1e-9 && p[1].abs() < 1e-9, "{p:?}");
+    let (_, e) = c.get_object_orientation(robot, -1, OpMode::OneshotWait);
+    let scene_yaw = simx_scenes::builtin("multi_robot").unwrap().robots[1]
+        .start
+        .yaw;
+    assert!((e[2] - scene_yaw).abs() < 1e-9);
+    let (_, center) = c.get_object_handle("youBot_center", OpMode::OneshotWait);
+    let (_, s2) = c.get_object_handle("fastHokuyo_sensor2", OpMode::OneshotWait);
+    let (rc, e) = c.get_object_orientation(s2, center, OpMode::OneshotWait);
+    assert_eq!(rc, ReturnCode::OK);
+    assert!(
+        (e[0] - std::f64::consts::FRAC_PI_2).abs() < 1e-9
+            && (e[1] - std::f64::consts::FRAC_PI_3).abs() < 1e-9
+    );
+    // Paths as CoppeliaSim 4.3+ clients send them.
+    assert_eq!(
+        c.get_object_handle("/youBot#0", OpMode::OneshotWait).1,
+        robot
+    );
+}
+
+#[test]
+fn unknown_handles_and_wrong_kinds_are_remote_errors_and_the_connection_stays_usable() {
+    let server = spawn_server("empty_room");
+    let mut c = connect(&server, "t");
+    assert_eq!(
+        c.get_object_handle("noSuchThing", OpMode::OneshotWait).0,
+        ReturnCode::REMOTE_ERROR
+    );
+    assert_eq!(
+        c.get_object_position(12345, -1, OpMode::OneshotWait).0,
+        ReturnCode::REMOTE_ERROR
+    );
+    let (_, center) = c.get_object_handle("youBot_center", OpMode::OneshotWait);
+    assert_eq!(
+        c.set_joint_target_velocity(center, 1.0, OpMode::OneshotWait),
+        ReturnCode::REMOTE_ERROR
+    );
+    assert_eq!(
+        c.read_vision_sensor(center, OpMode::OneshotWait).0,
+        ReturnCode::REMOTE_ERROR
+    );
+    let (_, fl) = c.get_object_handle("rollingJoint_fl", OpMode::OneshotWait);
+    assert_eq!(
+        c.set_joint_target_velocity(fl, f64::NAN, OpMode::OneshotWait),
+        ReturnCode::REMOTE_ERROR
+    );
+    assert_eq!(
+        c.get_integer_signal("missing", OpMode::OneshotWait).0,
+        ReturnCode::REMOTE_ERROR
+    );
+    // Still usable.
+    assert_eq!(c.get_ping_time().0, ReturnCode::OK);
+    assert_eq!(
+        c.get_object_position(center, -1, OpMode::OneshotWait).0,
+        ReturnCode::OK
+    );
+}
+
+#[test]
+fn oneshot_streaming_buffer_discontinue_remove() {
+    let server = spawn_server("empty_room");
+    let mut c = connect(&server, "t");
+    let (_, center) = c.get_object_handle("youBot_center", OpMode::OneshotWait);
+    // novalue before the first stream value has arrived.
+    assert_eq!(
+        c.get_object_position(center, -1, OpMode::Buffer).0,
+        ReturnCode::NOVALUE
+    );
+    // A first streaming call usually returns novalue; after one blocking round trip the value is in.
+    let first = c.get_object_position(center, -1, OpMode::Streaming).0;
+    assert!(first == ReturnCode::NOVALUE || first == ReturnCode::OK);
+    assert_eq!(c.get_ping_time().0, ReturnCode::OK);
+    assert_eq!(
+        c.get_object_position(center, -1, OpMode::Buffer).0,
+        ReturnCode::OK
+    );
+    // A oneshot set returns novalue the first time (no earlier reply), ok once one has arrived.
+    let (_, fl) = c.get_object_handle("rollingJoint_fl", OpMode::OneshotWait);
+    assert_eq!(
+        c.set_joint_target_velocity(fl, 0.0, OpMode::Oneshot),
+        ReturnCode::NOVALUE
+    );
+    c.get_ping_time();
+    assert_eq!(
+        c.set_joint_target_velocity(fl, 0.0, OpMode::Oneshot),
+        ReturnCode::OK
+    );
+    // Discontinue drops the value; remove says whether there was one.
+    assert_eq!(
+        c.get_object_position(center, -1, OpMode::Discontinue).0,
+        ReturnCode::OK
+    );
+    assert_eq!(
+        c.get_object_position(center, -1, OpMode::Buffer).0,
+        ReturnCode::NOVALUE
+    );
+    assert_eq!(
+        c.get_object_position(center, -1, OpMode::Remove).0,
+        ReturnCode::NOVALUE
+    );
+    assert_eq!(
+        c.get_joint_position(fl, OpMode::Streaming).0,
+        ReturnCode::NOVALUE
+    );
+    c.get_ping_time();
+    assert_eq!(c.get_joint_position(fl, OpMode::Remove).0, ReturnCode::OK);
+    // Signals, all three kinds.
+    assert_eq!(
+        c.set_integer_signal("i", 7, OpMode::OneshotWait),
+        ReturnCode::OK
+    );
+    assert_eq!(
+        c.get_integer_signal("i", OpMode::OneshotWait),
+        (ReturnCode::OK, 7)
+    );
+    c.set_float_signal("f", 2.5, OpMode::OneshotWait);
+    assert_eq!(
+        c.get_float_signal("f", OpMode::OneshotWait),
+        (ReturnCode::OK, 2.5)
+    );
+    c.set_string_signal("s", b"hello", OpMode::OneshotWait);
+    assert_eq!(
+        c.get_string_signal("s", OpMode::OneshotWait),
+        (ReturnCode::OK, b"hello".to_vec())
+    );
+    c.clear_integer_signal("", OpMode::OneshotWait);
+    c.clear_float_signal("f", OpMode::OneshotWait);
+    c.clear_string_signal("s", OpMode::OneshotWait);
+    assert_eq!(
+        c.get_integer_signal("i", OpMode::OneshotWait).0,
+        ReturnCode::REMOTE_ERROR
+    );
+    assert_eq!(
+        c.get_string_signal("s", OpMode::OneshotWait).0,
+        ReturnCode::REMOTE_ERROR
+    );
+}
+
+#[test]
+fn trs_helpers_drive_and_scan_in_lockstep() {
+    let server = spawn_server("empty_room");
+    let mut c = connect(&server, "thesis");
+    assert_eq!(
+        c.synchronous_trigger(),
+        ReturnCode::REMOTE_ERROR,
+        "not synchronous yet"
+    );
+    assert_eq!(c.start_simulation(OpMode::OneshotWait), ReturnCode::OK);
+    let h = youbot_init(&mut c, "").unwrap();
+    let mut h = youbot_hokuyo_init(&mut c, h).unwrap();
+    assert!((h.hokuyo1_pose.0[1] + 0.23).abs() < 1e-9);
+    assert_eq!(c.synchronous(true), ReturnCode::OK);
+    let (_, start) = c.get_object_position(h.reference, -1, OpMode::Buffer);
+    for _ in 0..40 {
+        h = youbot_drive(&mut c, h, -0.2, 0.0, 0.0).unwrap();
+        assert_eq!(c.synchronous_trigger(), ReturnCode::OK);
+        assert_eq!(c.get_ping_time().0, ReturnCode::OK);
+    }
+    let (rc, p) = c.get_object_position(h.reference, -1, OpMode::Buffer);
+    assert_eq!(rc, ReturnCode::OK);
+    // Negative forwBackVel drives towards the sensors: along −y at yaw 0.
+    assert!(p[1] < start[1] - 0.2, "{p:?} vs {start:?}");
+    assert_eq!(c.get_last_cmd_time(), 40 * 50);
+    let (pts, contacts) = youbot_hokuyo(&mut c, &h, OpMode::Buffer, None);
+    assert_eq!(pts.len(), 684);
+    // The 8 m room's corners are more than 5 m away: those beams see nothing.
+    let hits = contacts.iter().filter(|c| **c).count();
+    assert!(hits > 600 && hits < 684, "{hits}");
+    let (rc, _, aux, sizes) = c.read_vision_sensor(h.hokuyo1, OpMode::Buffer);
+    assert_eq!(rc, ReturnCode::OK);
+    assert_eq!(sizes, vec![15, 1370]);
+    assert_eq!(aux[15], 342.0);
+    let (rc, scan) = c.read_hokuyo(h.hokuyo1, OpMode::OneshotWait);
+    assert_eq!(rc, ReturnCode::OK);
+    assert_eq!(scan.unwrap().ranges.len(), 684);
+    let info = c.get_in_message_info().unwrap();
+    assert_eq!(info.step, 40);
+    assert_eq!(info.server_state, 1);
+    assert_eq!(c.pause_simulation(OpMode::OneshotWait), ReturnCode::OK);
+    assert_eq!(c.synchronous_trigger(), ReturnCode::REMOTE_ERROR, "paused");
+    assert_eq!(c.stop_simulation(OpMode::OneshotWait), ReturnCode::OK);
+    let (_, p) = c.get_object_position(h.reference, -1, OpMode::OneshotWait);
+    assert_eq!([p[0], p[1]], [0.0, 0.0], "stop restores the start pose");
+}
+
+#[test]
+fn handshake_mismatch_and_garbage_get_clear_errors() {
+    let server = spawn_server("empty_room");
+    let mut other = connect(&server, "bystander");
+    // Wrong version.
+    let mut s = std::net::TcpStream::connect(server.addr()).unwrap();
+    let hello = ClientFrame::Hello {
+        protocol: "simx".into(),
+        version: 99,
+        client_name: "old".into(),
+    };
+    s.write_all(&encode_frame(&hello).unwrap()).unwrap();
+    let reply: ServerFrame = simx_protocol::read_frame(&mut s).unwrap().unwrap();
+    match reply {
+        ServerFrame::Refused { reason } => assert!(reason.contains("version 99"), "{reason}"),
+        r => panic!("{r:?}"),
+    }
+    // Garbage after a good handshake: a Fatal frame, then the connection closes.
+    let mut s = std::net::TcpStream::connect(server.addr()).unwrap();
+    let hello = ClientFrame::Hello {
+        protocol: "simx".into(),
+        version: simx_protocol::PROTOCOL_VERSION,
+        client_name: "g".into(),
+    };
+    s.write_all(&encode_frame(&hello).unwrap()).unwrap();
+    let _welcome: ServerFrame = simx_protocol::read_frame(&mut s).unwrap().unwrap();
+    s.write_all(&[5, 0, 0, 0, 0xff, 0xff, 0xff, 0xff, 0xff])
+        .unwrap();
+    let fatal: ServerFrame = simx_protocol::read_frame(&mut s).unwrap().unwrap();
+    assert!(matches!(fatal, ServerFrame::Fatal { .. }), "{fatal:?}");
+    let mut rest = Vec::new();
+    s.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+    assert_eq!(s.read_to_end(&mut rest).unwrap(), 0, "closed");
+    // An absurd length is refused without allocating.
+    let mut s = std::net::TcpStream::connect(server.addr()).unwrap();
+    s.write_all(&u32::MAX.to_le_bytes()).unwrap();
+    let fatal: ServerFrame = simx_protocol::read_frame(&mut s).unwrap().unwrap();
+    assert!(matches!(fatal, ServerFrame::Fatal { reason } if reason.contains("exceeds")));
+    // The other client never noticed.
+    assert_eq!(other.get_ping_time().0, ReturnCode::OK);
+}
+
+#[test]
+fn blocking_call_times_out_cleanly_on_a_stalled_server() {
+    // A fake server that shakes hands and then never answers.
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let addr = listener.local_addr().unwrap();
+    let fake = std::thread::spawn(move || {
+        let (mut s, _) = listener.accept().unwrap();
+        let _hello: ClientFrame = simx_protocol::read_frame(&mut s).unwrap().unwrap();
+        let welcome = ServerFrame::Welcome {
+            version: 1,
+            client_id: 1,
+            scene: "x".into(),
+            time_step: 0.05,
+        };
+        s.write_all(&encode_frame(&welcome).unwrap()).unwrap();
+        let mut sink = [0u8; 1024];
+        while let Ok(n) = s.read(&mut sink) {
+            if n == 0 {
+                break;
+            }
+        }
+    });
+    let mut c = Simx::start(&addr.to_string(), false, Duration::from_millis(300), "t").unwrap();
+    let t = std::time::Instant::now();
+    let rc = c.get_ping_time().0;
+    assert_eq!(rc, ReturnCode::TIMEOUT.with(ReturnCode::NOVALUE));
+    assert!(t.elapsed() >= Duration::from_millis(300) && t.elapsed() < Duration::from_secs(3));
+    c.finish();
+    fake.join().unwrap();
+    // And no server at all: start fails with a clear error.
+    let err = Simx::start(&addr.to_string(), false, Duration::from_millis(200), "t").unwrap_err();
+    assert!(err.to_string().contains("cannot connect"), "{err}");
+}
