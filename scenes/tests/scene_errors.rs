@@ -53,7 +53,7 @@ fn unknown_key_is_located() {
 fn zero_length_wall_is_located() {
     let (line, column, msg) = error_of("\n[[wall]]\npoints = [[1.0, 1.0], [1.0, 1.0]]\n");
     assert!(msg.contains("zero length"), "{msg}");
-    assert!(line >= 5 && line <= 6, "line {line}: {msg}");
+    assert!((5..=6).contains(&line), "line {line}: {msg}");
     assert!(column >= 1);
 }
 
