@@ -592,7 +592,8 @@ impl Sim {
         })
     }
 
-    fn fail_pending(&mut self, why: &str) {
+    /// Answer every deferred trigger, after `edit` has had a say on its results.
+    fn answer_pending(&mut self, edit: impl Fn(&mut Pending)) {
         let ids: Vec<u32> = self
             .clients
             .iter()
@@ -601,11 +602,15 @@ impl Sim {
             .collect();
         for id in ids {
             if let Some(mut p) = self.clients.get_mut(&id).and_then(|c| c.pending.take()) {
-                p.results[p.trigger_index] = CallResult::Err(why.to_string());
+                edit(&mut p);
                 let frame = self.make_reply(id, p.seq, p.results);
                 let _ = p.reply.send(frame);
             }
         }
+    }
+
+    fn fail_pending(&mut self, why: &str) {
+        self.answer_pending(|p| p.results[p.trigger_index] = CallResult::Err(why.to_string()));
     }
 
     /// Step as the pacing and the barrier allow, and answer the triggers a step released.
@@ -623,18 +628,7 @@ impl Sim {
             };
             if ready {
                 self.step();
-                let ids: Vec<u32> = self
-                    .clients
-                    .iter()
-                    .filter(|(_, c)| c.pending.is_some())
-                    .map(|(id, _)| *id)
-                    .collect();
-                for id in ids {
-                    if let Some(p) = self.clients.get_mut(&id).and_then(|c| c.pending.take()) {
-                        let frame = self.make_reply(id, p.seq, p.results);
-                        let _ = p.reply.send(frame);
-                    }
-                }
+                self.answer_pending(|_| {});
             }
             return;
         }
