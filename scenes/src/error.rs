@@ -52,4 +52,16 @@ pub enum SceneError {
         /// The shipped scene names, comma separated.
         known: String,
     },
+    /// More robots were asked for than fit in the scene's free space.
+    #[error(
+        "scene {scene:?} has room for {fits} robots on the placement lattice, not {requested}"
+    )]
+    Crowded {
+        /// The scene.
+        scene: String,
+        /// Robots asked for.
+        requested: usize,
+        /// Robots that fit.
+        fits: usize,
+    },
 }

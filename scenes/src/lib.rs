@@ -52,6 +52,7 @@
 pub mod error;
 pub mod load;
 pub mod model;
+pub mod place;
 pub mod raster;
 pub mod shapes;
 

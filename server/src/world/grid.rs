@@ -99,6 +99,46 @@ impl SpatialGrid {
     }
 }
 
+impl SpatialGrid {
+    /// Side of a cell, metres.
+    pub fn cell_size(&self) -> f64 {
+        self.cell
+    }
+
+    /// Column and row of the cell containing `p`, unclamped (may lie outside the grid).
+    pub fn cell_coords(&self, p: Vec2) -> (isize, isize) {
+        (
+            ((p[0] - self.origin[0]) / self.cell).floor() as isize,
+            ((p[1] - self.origin[1]) / self.cell).floor() as isize,
+        )
+    }
+
+    /// Lower-left corner of cell (`col`, `row`), metres.
+    pub fn cell_min(&self, col: usize, row: usize) -> (f64, f64) {
+        (
+            self.origin[0] + col as f64 * self.cell,
+            self.origin[1] + row as f64 * self.cell,
+        )
+    }
+
+    /// Where the items of cell (`col`, `row`) sit in [`SpatialGrid::items`];
+    /// empty outside the grid. The grid spans every item's box, so each item
+    /// lies within its cells.
+    #[inline]
+    pub fn cell_span(&self, col: isize, row: isize) -> std::ops::Range<usize> {
+        if col < 0 || row < 0 || col as usize >= self.cols || row as usize >= self.rows {
+            return 0..0;
+        }
+        let k = row as usize * self.cols + col as usize;
+        self.starts[k] as usize..self.starts[k + 1] as usize
+    }
+
+    /// Every cell's items, cell after cell (an item appears once per cell it overlaps).
+    pub fn items(&self) -> &[u32] {
+        &self.items
+    }
+}
+
 /// Generation stamps that tell whether an item was already seen in this query.
 #[derive(Debug, Default, Clone)]
 pub struct Dedup {

@@ -78,9 +78,14 @@ impl Primitive {
                     return None;
                 }
                 let w = [a[0] - o[0], a[1] - o[1]];
-                let t = (w[0] * e[1] - w[1] * e[0]) / denom;
-                let s = (w[0] * d[1] - w[1] * d[0]) / denom;
-                (t > 0.0 && (0.0..=1.0).contains(&s)).then_some(t)
+                // t = tn/denom > 0 and s = sn/denom in [0, 1], tested before the one division.
+                let (tn, sn) = (w[0] * e[1] - w[1] * e[0], w[0] * d[1] - w[1] * d[0]);
+                let (tn, sn, den) = if denom > 0.0 {
+                    (tn, sn, denom)
+                } else {
+                    (-tn, -sn, -denom)
+                };
+                (tn > 0.0 && sn >= 0.0 && sn <= den).then(|| tn / den)
             }
             Primitive::Circle { center, radius } => {
                 let m = [o[0] - center[0], o[1] - center[1]];
@@ -99,33 +104,43 @@ impl Primitive {
         }
     }
 
-    /// The angular interval `(start, width)` the primitive subtends from `o`,
-    /// radians, or `None` if it cannot be hit (an edge seen from behind).
+    /// The two points relative to `o` whose directions bound the primitive
+    /// as seen from `o` (clockwise first), its distance from `o` (metres), or
+    /// `None` if no ray from `o` can hit it first (an edge seen from behind or
+    /// edge-on). The bounds are `None` when every direction can hit it (`o`
+    /// inside a disc).
     #[inline]
-    fn subtended(&self, o: Vec2) -> Option<(f64, f64)> {
+    fn silhouette(&self, o: Vec2) -> Option<(Option<(Vec2, Vec2)>, f64)> {
         match *self {
             Primitive::Edge { a, b } => {
                 let pa = [a[0] - o[0], a[1] - o[1]];
                 let pb = [b[0] - o[0], b[1] - o[1]];
                 // The polygon lies on the left of a→b: the edge faces o only if o is on its right.
-                if pa[0] * pb[1] - pa[1] * pb[0] >= 0.0 {
+                let cross = pa[0] * pb[1] - pa[1] * pb[0];
+                if cross >= 0.0 {
                     return None;
                 }
-                let a0 = pa[1].atan2(pa[0]);
-                let a1 = pb[1].atan2(pb[0]);
+                let e = [pb[0] - pa[0], pb[1] - pa[1]];
+                let len2 = e[0] * e[0] + e[1] * e[1];
+                let u = (-(pa[0] * e[0] + pa[1] * e[1]) / len2).clamp(0.0, 1.0);
+                let q = [pa[0] + u * e[0], pa[1] + u * e[1]];
+                let dist = (q[0] * q[0] + q[1] * q[1]).sqrt();
                 // Seen from the right, b is clockwise of a.
-                let width = wrap_to_pi(a0 - a1).abs();
-                Some((a1, width))
+                Some((Some((pb, pa)), dist))
             }
             Primitive::Circle { center, radius } => {
-                let dx = center[0] - o[0];
-                let dy = center[1] - o[1];
-                let d = (dx * dx + dy * dy).sqrt();
-                if d <= radius {
-                    return Some((-PI, 2.0 * PI));
+                let c = [center[0] - o[0], center[1] - o[1]];
+                let d2 = c[0] * c[0] + c[1] * c[1];
+                if d2 <= radius * radius {
+                    return Some((None, 0.0));
                 }
-                let half = (radius / d).asin();
-                Some((dy.atan2(dx) - half, 2.0 * half))
+                let d = d2.sqrt();
+                // Tangent directions: the centre direction turned by ±asin(r/d).
+                let sin = radius / d;
+                let cos = (1.0 - sin * sin).sqrt();
+                let right = [cos * c[0] + sin * c[1], -sin * c[0] + cos * c[1]];
+                let left = [cos * c[0] - sin * c[1], sin * c[0] + cos * c[1]];
+                Some((Some((right, left)), d - radius))
             }
         }
     }
@@ -163,7 +178,6 @@ pub fn wrap_to_pi(a: f64) -> f64 {
 #[derive(Debug, Clone)]
 pub struct BeamFan {
     per_sensor: usize,
-    half_angle: f64,
     tan_half: f64,
     /// View-axis angle of each sensor in the robot frame, radians.
     axes: [f64; 2],
@@ -196,7 +210,6 @@ impl BeamFan {
         }
         BeamFan {
             per_sensor,
-            half_angle,
             tan_half,
             axes,
             dirs,
@@ -230,19 +243,46 @@ impl BeamFan {
         self.deltas[i]
     }
 
-    /// Beam index range `[lo, hi]` of sensor `s` that may fall inside the
-    /// interval of relative angles `[rel_lo, rel_hi]` (one beam of margin).
+    /// Beam index range `[lo, hi]` (within one sensor, one beam of margin
+    /// each side) of the sensor whose view axis is the unit vector `axis`
+    /// that may pass between the directions of `bounds` (relative points,
+    /// the second counter-clockwise of the first by less than π), or `None`
+    /// if none can. `None` bounds mean every direction.
+    ///
+    /// A beam's index follows from the tangent of its angle to the axis,
+    /// `cross/dot`, so no trigonometry is needed.
     #[inline]
-    fn beam_range(&self, rel_lo: f64, rel_hi: f64) -> Option<(usize, usize)> {
-        let h = self.half_angle;
-        if rel_hi < -h || rel_lo > h {
+    fn beams_between(&self, axis: &Vec2, bounds: Option<(Vec2, Vec2)>) -> Option<(usize, usize)> {
+        let last = self.per_sensor - 1;
+        let Some((p, q)) = bounds else {
+            return Some((0, last));
+        };
+        let frame = |v: Vec2| {
+            (
+                axis[0] * v[0] + axis[1] * v[1],
+                axis[0] * v[1] - axis[1] * v[0],
+            )
+        };
+        let (dp, cp) = frame(p);
+        let (dq, cq) = frame(q);
+        let th = self.tan_half;
+        let (lo, hi) = match (dp > 0.0, dq > 0.0) {
+            (true, true) => (cp / dp, cq / dq),
+            // Wholly behind the sensor's half-plane: the field of view (±60°) cannot see it.
+            (false, false) => return None,
+            // Crossing the half-plane's edge: open on the side where it leaves.
+            (true, false) => (cp / dp, f64::INFINITY),
+            (false, true) => (f64::NEG_INFINITY, cq / dq),
+        };
+        if hi < -th || lo > th || lo > hi {
             return None;
         }
-        let m1 = (self.per_sensor - 1) as f64;
-        let idx = |a: f64| (a.clamp(-h, h).tan() / self.tan_half + 1.0) * 0.5 * m1;
-        let lo = (idx(rel_lo).floor() - 1.0).max(0.0) as usize;
-        let hi = ((idx(rel_hi).ceil() + 1.0) as usize).min(self.per_sensor - 1);
-        Some((lo, hi))
+        let m1 = last as f64;
+        // Non-negative after the clamp, so `as usize` is floor; the result is widened by a beam each side.
+        let idx = |u: f64| ((u.clamp(-th, th) / th + 1.0) * 0.5 * m1) as usize;
+        let j0 = idx(lo).saturating_sub(1);
+        let j1 = (idx(hi) + 2).min(last);
+        Some((j0, j1))
     }
 }
 
@@ -250,28 +290,50 @@ impl BeamFan {
 #[derive(Debug, Default, Clone)]
 pub struct CastScratch {
     dedup: Dedup,
-    candidates: Vec<u32>,
-    world_dirs: Vec<Vec2>,
+    sector_max: Vec<f64>,
+    dirty: Vec<u32>,
 }
 
-/// Static primitives in a uniform grid.
+/// Static primitives in a uniform grid, visited near to far.
 #[derive(Debug, Clone)]
 pub struct RayCaster {
     prims: Vec<Primitive>,
     grid: SpatialGrid,
+    /// `prims` in the grid's cell order, so a cell's primitives are contiguous in memory.
+    packed: Vec<Primitive>,
+    /// Cell offsets `(dc, dr)` within reach of the longest ray, sorted by a
+    /// lower bound of their distance from any point of the origin's cell.
+    offsets: Vec<(i32, i32, f64)>,
 }
 
 impl RayCaster {
-    /// Index `shapes` for casting.
-    pub fn new(shapes: &[Shape]) -> RayCaster {
+    /// Index `shapes` for casting rays of at most `max_range` metres.
+    pub fn new(shapes: &[Shape], max_range: f64) -> RayCaster {
         let mut prims = Vec::new();
         for s in shapes {
             Primitive::push_shape(s, &mut prims);
         }
         let boxes: Vec<_> = prims.iter().map(Primitive::aabb).collect();
+        let grid = SpatialGrid::new(&boxes);
+        let cell = grid.cell_size();
+        let reach = (max_range / cell).ceil() as i32 + 1;
+        let mut offsets = Vec::new();
+        for dr in -reach..=reach {
+            for dc in -reach..=reach {
+                let gap = |d: i32| (d.abs() - 1).max(0) as f64 * cell;
+                let lower = gap(dc).hypot(gap(dr));
+                if lower < max_range {
+                    offsets.push((dc, dr, lower));
+                }
+            }
+        }
+        // Ties broken by the offsets themselves, so the order is total and fixed.
+        offsets.sort_by(|a, b| a.2.total_cmp(&b.2).then((a.1, a.0).cmp(&(b.1, b.0))));
         RayCaster {
-            grid: SpatialGrid::new(&boxes),
+            packed: grid.items().iter().map(|&i| prims[i as usize]).collect(),
+            grid,
             prims,
+            offsets,
         }
     }
 
@@ -296,6 +358,11 @@ impl RayCaster {
     /// `yaw` (radians), against the static primitives and `dynamic` ones.
     /// Writes the hit distance of every beam to `out`, or `fan.range` where
     /// nothing is hit within range.
+    ///
+    /// Grid cells are visited near to far; a cell, or a primitive, whose
+    /// beams have all hit something nearer than it already is skipped, so
+    /// the cost follows what is visible, not what is in range. The result
+    /// is the exact nearest hit per beam, independent of the visiting order.
     pub fn cast_fan(
         &self,
         fan: &BeamFan,
@@ -306,59 +373,168 @@ impl RayCaster {
         out: &mut [f64],
     ) {
         debug_assert_eq!(out.len(), fan.len());
-        out.iter_mut().for_each(|r| *r = fan.range);
-        let (s, c) = yaw.sin_cos();
-        let mut world_dirs = std::mem::take(&mut scratch.world_dirs);
-        world_dirs.clear();
-        world_dirs.extend(
-            fan.dirs
-                .iter()
-                .map(|d| [c * d[0] - s * d[1], s * d[0] + c * d[1]]),
-        );
-
-        scratch.dedup.begin(self.prims.len());
-        scratch.candidates.clear();
         let r = fan.range;
-        let (dedup, candidates) = (&mut scratch.dedup, &mut scratch.candidates);
-        self.grid.query(
-            [origin[0] - r, origin[1] - r],
-            [origin[0] + r, origin[1] + r],
-            |i| {
-                if dedup.first(i) {
-                    candidates.push(i);
-                }
-            },
-        );
-        for &i in &scratch.candidates {
-            cast_primitive(&self.prims[i as usize], fan, origin, yaw, &world_dirs, out);
-        }
+        out.iter_mut().for_each(|d| *d = r);
+        let sectors = fan.len().div_ceil(SECTOR);
+        scratch.sector_max.clear();
+        scratch.sector_max.resize(sectors, r);
+        scratch.dirty.clear();
+        scratch.dedup.begin(self.prims.len());
+        let mut cast = Cast {
+            fan,
+            origin,
+            rot: yaw.sin_cos(),
+            axes: fan.axes.map(|a| {
+                let (s, c) = (yaw + a).sin_cos();
+                [c, s]
+            }),
+            out,
+            sector_max: &mut scratch.sector_max,
+            dirty: &mut scratch.dirty,
+        };
         for p in dynamic {
-            cast_primitive(p, fan, origin, yaw, &world_dirs, out);
+            cast.primitive(p);
         }
-        scratch.world_dirs = world_dirs;
+        let cell = self.grid.cell_size();
+        let (oc, or) = self.grid.cell_coords(origin);
+        for &(dc, dr, lower) in &self.offsets {
+            if lower >= r {
+                break;
+            }
+            let (c, row) = (oc + dc as isize, or + dr as isize);
+            let span = self.grid.cell_span(c, row);
+            if span.is_empty() {
+                continue;
+            }
+            let (x0, y0) = self.grid.cell_min(c as usize, row as usize);
+            let rect = [
+                x0 - origin[0],
+                y0 - origin[1],
+                x0 + cell - origin[0],
+                y0 + cell - origin[1],
+            ];
+            let gx = rect[0].max(0.0).max(-rect[2]);
+            let gy = rect[1].max(0.0).max(-rect[3]);
+            let dist = (gx * gx + gy * gy).sqrt();
+            if dist >= r {
+                continue;
+            }
+            cast.refresh();
+            if dist > 0.0 && cast.hidden(rect_silhouette(rect), dist) {
+                continue;
+            }
+            let ids = &self.grid.items()[span.clone()];
+            for (&id, p) in ids.iter().zip(&self.packed[span]) {
+                if scratch.dedup.first(id) {
+                    cast.primitive(p);
+                }
+            }
+        }
     }
 }
 
-#[inline]
-fn cast_primitive(p: &Primitive, fan: &BeamFan, o: Vec2, yaw: f64, dirs: &[Vec2], out: &mut [f64]) {
-    let Some((start, width)) = p.subtended(o) else {
-        return;
+/// The clockwise-most and counter-clockwise-most corners of the rectangle
+/// `[x0, y0, x1, y1]` (relative to the sensor, which is outside it).
+fn rect_silhouette(q: [f64; 4]) -> Option<(Vec2, Vec2)> {
+    let [x0, y0, x1, y1] = q;
+    let (cw, ccw) = match (x0 > 0.0, x1 < 0.0, y0 > 0.0, y1 < 0.0) {
+        (true, _, true, _) => ([x1, y0], [x0, y1]),
+        (true, _, _, true) => ([x0, y0], [x1, y1]),
+        (true, _, _, _) => ([x0, y0], [x0, y1]),
+        (_, true, true, _) => ([x1, y1], [x0, y0]),
+        (_, true, _, true) => ([x0, y1], [x1, y0]),
+        (_, true, _, _) => ([x1, y1], [x1, y0]),
+        (_, _, true, _) => ([x1, y0], [x0, y0]),
+        (_, _, _, true) => ([x0, y1], [x1, y1]),
+        _ => return None,
     };
-    let m = fan.per_sensor;
-    for (sensor, axis) in fan.axes.iter().enumerate() {
-        let rel = wrap_to_pi(start - (yaw + axis));
-        for shift in [0.0, -2.0 * PI] {
-            let lo = rel + shift;
-            let hi = lo + width;
-            if let Some((j0, j1)) = fan.beam_range(lo, hi) {
-                let base = sensor * m;
-                for j in base + j0..=base + j1 {
-                    if let Some(t) = p.ray_hit(o, dirs[j]) {
-                        if t < out[j] {
-                            out[j] = t;
-                        }
+    Some((cw, ccw))
+}
+
+/// Beams per sector of the occlusion test.
+const SECTOR: usize = 32;
+/// Something counts as hidden only when it is this much farther (metres)
+/// than every hit it could improve, so rounding cannot change a range.
+const HIDDEN_MARGIN: f64 = 1e-9;
+
+/// One scan in progress.
+struct Cast<'a> {
+    fan: &'a BeamFan,
+    origin: Vec2,
+    /// (sin, cos) of the robot yaw.
+    rot: (f64, f64),
+    /// World unit vector of each sensor's view axis.
+    axes: [Vec2; 2],
+    out: &'a mut [f64],
+    /// Upper bound of the ranges in each sector of beams.
+    sector_max: &'a mut Vec<f64>,
+    /// Sectors whose bound may have dropped.
+    dirty: &'a mut Vec<u32>,
+}
+
+impl Cast<'_> {
+    /// Tighten the bounds of the sectors that changed.
+    fn refresh(&mut self) {
+        for k in self.dirty.drain(..) {
+            let k = k as usize;
+            let hi = ((k + 1) * SECTOR).min(self.out.len());
+            self.sector_max[k] = self.out[k * SECTOR..hi].iter().copied().fold(0.0, f64::max);
+        }
+    }
+
+    /// Beam ranges of both sensors that may pass between `bounds`.
+    #[inline]
+    fn beams(&self, bounds: Option<(Vec2, Vec2)>) -> [Option<(usize, usize)>; 2] {
+        let m = self.fan.per_sensor;
+        [0, 1].map(|s| {
+            self.fan
+                .beams_between(&self.axes[s], bounds)
+                .map(|(a, b)| (s * m + a, s * m + b))
+        })
+    }
+
+    /// True if every beam that could reach something at `dist` or farther
+    /// between `bounds` has already hit something nearer.
+    fn hidden(&self, bounds: Option<(Vec2, Vec2)>, dist: f64) -> bool {
+        self.beams(bounds).iter().flatten().all(|&(j0, j1)| {
+            self.sector_max[j0 / SECTOR..=j1 / SECTOR]
+                .iter()
+                .all(|m| *m < dist - HIDDEN_MARGIN)
+        })
+    }
+
+    fn primitive(&mut self, p: &Primitive) {
+        let Some((bounds, dist)) = p.silhouette(self.origin) else {
+            return;
+        };
+        if dist >= self.fan.range {
+            return;
+        }
+        let (s, c) = self.rot;
+        for (j0, j1) in self.beams(bounds).into_iter().flatten() {
+            let (s0, s1) = (j0 / SECTOR, j1 / SECTOR);
+            if self.sector_max[s0..=s1]
+                .iter()
+                .all(|m| *m < dist - HIDDEN_MARGIN)
+            {
+                continue;
+            }
+            let mut lowered = false;
+            for j in j0..=j1 {
+                if self.out[j] < dist - HIDDEN_MARGIN {
+                    continue;
+                }
+                let d = self.fan.dirs[j];
+                let w = [c * d[0] - s * d[1], s * d[0] + c * d[1]];
+                if let Some(t) = p.ray_hit(self.origin, w) {
+                    if t < self.out[j] {
+                        self.out[j] = t;
+                        lowered = true;
                     }
                 }
+            }
+            if lowered {
+                self.dirty.extend(s0 as u32..=s1 as u32);
             }
         }
     }
@@ -375,7 +551,7 @@ mod tests {
             half_extents: [0.5, 1.0],
             yaw: 0.0,
         }];
-        let caster = RayCaster::new(&boxes);
+        let caster = RayCaster::new(&boxes, 5.0);
         let t = caster.cast_ray_brute([0.0, 0.0], [1.0, 0.0], 5.0).unwrap();
         assert!((t - 2.5).abs() < 1e-12, "{t}");
         // At 45° the ray enters through the near face at y = 2.5: misses the box (y extent ±1).
@@ -426,7 +602,7 @@ mod tests {
                 });
             }
         }
-        let caster = RayCaster::new(&shapes);
+        let caster = RayCaster::new(&shapes, 5.0);
         let fan = BeamFan::new(684, 240f64.to_radians(), 5.0);
         let mut out = vec![0.0; fan.len()];
         let mut scratch = CastScratch::default();
@@ -442,6 +618,80 @@ mod tests {
                     (got - want).abs() < 1e-9,
                     "yaw {yaw} beam {i}: {got} vs {want}"
                 );
+            }
+        }
+    }
+
+    #[test]
+    fn dense_field_with_occlusion_culling_matches_brute_force() {
+        // 3000 shapes in 30 m × 30 m: most of what is in range is hidden, so
+        // this exercises the culling; viewpoints include one outside the grid
+        // and robots as dynamic primitives.
+        let mut x: u64 = 987654321;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let viewpoints = [
+            [0.0, 0.0],
+            [7.3, -2.1],
+            [-14.9, 14.9],
+            [17.0, 3.0],
+            [0.31, 0.07],
+        ];
+        let mut shapes = Vec::new();
+        for i in 0..3000 {
+            let c = [next() * 30.0 - 15.0, next() * 30.0 - 15.0];
+            // Sensors are never inside an obstacle: keep the viewpoints clear.
+            if viewpoints
+                .iter()
+                .any(|v| (v[0] - c[0]).hypot(v[1] - c[1]) < 0.5)
+            {
+                continue;
+            }
+            shapes.push(if i % 4 == 0 {
+                Shape::Circle {
+                    center: c,
+                    radius: 0.05 + next() * 0.2,
+                }
+            } else {
+                Shape::Rect {
+                    center: c,
+                    half_extents: [0.05 + next() * 0.3, 0.02 + next() * 0.3],
+                    yaw: next() * 6.3,
+                }
+            });
+        }
+        let caster = RayCaster::new(&shapes, 5.0);
+        let fan = BeamFan::new(684, 240f64.to_radians(), 5.0);
+        let mut out = vec![0.0; fan.len()];
+        let mut scratch = CastScratch::default();
+        let mut dynamic = Vec::new();
+        Primitive::push_shape(
+            &Shape::Rect {
+                center: [0.3, -0.9],
+                half_extents: [0.208, 0.285],
+                yaw: 0.4,
+            },
+            &mut dynamic,
+        );
+        for (k, o) in viewpoints.iter().enumerate() {
+            for yaw in [0.0, 1.3, -2.9] {
+                caster.cast_fan(&fan, *o, yaw, &dynamic, &mut scratch, &mut out);
+                let (s, c) = f64::sin_cos(yaw);
+                for (i, got) in out.iter().enumerate() {
+                    let d = fan.direction(i);
+                    let wd = [c * d[0] - s * d[1], s * d[0] + c * d[1]];
+                    let dyn_hit = dynamic.iter().filter_map(|p| p.ray_hit(*o, wd));
+                    let want = caster
+                        .cast_ray_brute(*o, wd, 5.0)
+                        .into_iter()
+                        .chain(dyn_hit)
+                        .fold(5.0, f64::min);
+                    assert_eq!(*got, want, "viewpoint {k} yaw {yaw} beam {i}");
+                }
             }
         }
     }

@@ -1,0 +1,418 @@
+//! `simx-bench`: throughput figures of the world, the laser and the lockstep
+//! protocol. Human-readable lines go to stderr; the last line of stdout is
+//! one JSON object.
+//!
+//! ```text
+//! simx-bench world    [--scene NAME|FILE] [--robots N] [--steps K] [--seed S]
+//! simx-bench scan     [--obstacles N] [--scans K] [--seed S]
+//! simx-bench lockstep [--scene NAME|FILE] [--clients N] [--steps K] [--seed S]
+//! simx-bench churn    [--connections N]
+//! ```
+
+use std::sync::{Arc, Barrier};
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Context};
+use rand_chacha::rand_core::{RngCore, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde_json::json;
+use simx_cli::parse;
+use simx_client::Simx;
+use simx_protocol::{OpMode, ReturnCode};
+use simx_scenes::{Bounds, Obstacle, ObstacleKind, Scene, Shape};
+use simx_server::world::{World, HOKUYO_SIGNAL};
+use simx_server::{EmbeddedServer, Pacing, ServerConfig};
+
+const USAGE: &str =
+    "usage: simx-bench world    [--scene NAME|FILE] [--robots N] [--steps K] [--seed S]
+       simx-bench scan     [--obstacles N] [--scans K] [--seed S]
+       simx-bench lockstep [--scene NAME|FILE] [--clients N] [--steps K] [--seed S]
+       simx-bench churn    [--connections N]";
+
+struct Args {
+    scene: String,
+    robots: usize,
+    steps: u64,
+    obstacles: usize,
+    scans: usize,
+    clients: usize,
+    connections: usize,
+    seed: u64,
+}
+
+fn main() {
+    if let Err(e) = run() {
+        eprintln!("simx-bench: {e:#}");
+        std::process::exit(2);
+    }
+}
+
+fn run() -> anyhow::Result<()> {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn".into()),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    let mut it = std::env::args().skip(1);
+    let Some(bench) = it.next() else {
+        bail!("which bench?\n{USAGE}");
+    };
+    let mut a = Args {
+        scene: simx_scenes::DEFAULT_SCENE.into(),
+        robots: 1,
+        steps: 0,
+        obstacles: 10,
+        scans: 2000,
+        clients: 1,
+        connections: 10_000,
+        seed: 1,
+    };
+    while let Some(flag) = it.next() {
+        match flag.as_str() {
+            "--scene" => a.scene = parse(&flag, it.next())?,
+            "--robots" => a.robots = parse(&flag, it.next())?,
+            "--steps" => a.steps = parse(&flag, it.next())?,
+            "--obstacles" => a.obstacles = parse(&flag, it.next())?,
+            "--scans" => a.scans = parse(&flag, it.next())?,
+            "--clients" => a.clients = parse(&flag, it.next())?,
+            "--connections" => a.connections = parse(&flag, it.next())?,
+            "--seed" => a.seed = parse(&flag, it.next())?,
+            "-h" | "--help" => {
+                println!("{USAGE}");
+                return Ok(());
+            }
+            f => bail!("unknown argument {f:?}\n{USAGE}"),
+        }
+    }
+    let report = match bench.as_str() {
+        "world" => world_bench(&a)?,
+        "scan" => scan_bench(&a)?,
+        "lockstep" => lockstep_bench(&a)?,
+        "churn" => churn_bench(&a)?,
+        "-h" | "--help" => {
+            println!("{USAGE}");
+            return Ok(());
+        }
+        b => bail!("unknown bench {b:?}\n{USAGE}"),
+    };
+    println!("{report}");
+    Ok(())
+}
+
+fn median_us(mut samples: Vec<f64>) -> f64 {
+    if samples.is_empty() {
+        return f64::NAN;
+    }
+    samples.sort_by(f64::total_cmp);
+    samples[samples.len() / 2] * 1e6
+}
+
+/// A wheel target set that makes a youBot drive a slow arc, seeded per robot.
+fn arc_targets(rng: &mut ChaCha8Rng) -> [f64; 4] {
+    let f = 2.0 + (rng.next_u32() % 400) as f64 / 100.0;
+    let r = (rng.next_u32() % 200) as f64 / 100.0 - 1.0;
+    [-f + r, -f + r, -f - r, -f - r]
+}
+
+fn world_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
+    let steps = if a.steps == 0 { 2000 } else { a.steps };
+    let base = simx_scenes::load(&a.scene)?;
+    let scene = Arc::new(base.with_robots(a.robots, a.seed)?);
+    let mut world = World::new(scene.clone(), a.seed);
+    world.signals.ints.insert(HOKUYO_SIGNAL.into(), 2);
+    let mut rng = ChaCha8Rng::seed_from_u64(a.seed);
+    for r in &scene.robots {
+        let suffix = r.name_suffix();
+        let targets = arc_targets(&mut rng);
+        for (w, t) in ["fl", "rl", "rr", "fr"].iter().zip(targets) {
+            let joint = world.handle_of(&format!("rollingJoint_{w}{suffix}"))?;
+            world.set_joint_target_velocity(joint, t)?;
+        }
+    }
+    let t0 = Instant::now();
+    for _ in 0..steps {
+        world.step();
+    }
+    let elapsed = t0.elapsed().as_secs_f64();
+    let steps_per_s = steps as f64 / elapsed;
+    let samples: Vec<f64> = (0..a.scans.max(1))
+        .map(|k| {
+            let t = Instant::now();
+            world.scan_robot(k % scene.robots.len());
+            t.elapsed().as_secs_f64()
+        })
+        .collect();
+    let scan_us = median_us(samples);
+    let collisions: u64 = world.robots().iter().map(|r| r.collisions).sum();
+    eprintln!(
+        "world {}: {} robots, {steps} steps in {elapsed:.3} s = {steps_per_s:.0} steps/s ({:.1}x real time), scan median {scan_us:.2} us, {collisions} contacts",
+        scene.name,
+        scene.robots.len(),
+        steps_per_s * scene.time_step,
+    );
+    Ok(json!({
+        "bench": "world",
+        "scene": scene.name,
+        "robots": scene.robots.len(),
+        "steps": steps,
+        "steps_per_s": steps_per_s,
+        "real_time_factor": steps_per_s * scene.time_step,
+        "scan_us_median": scan_us,
+    }))
+}
+
+/// `n` seeded random boxes and cylinders in a walled 100 m × 100 m field.
+fn obstacle_field(n: usize, seed: u64) -> anyhow::Result<Scene> {
+    let mut scene = simx_scenes::builtin("empty_room")?;
+    scene.name = format!("field_{n}");
+    scene.bounds = Bounds {
+        min: [-50.0, -50.0],
+        max: [50.0, 50.0],
+    };
+    scene.obstacles.clear();
+    scene.robots.clear();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut unit = move || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+    for k in 0..n {
+        let center = [unit() * 100.0 - 50.0, unit() * 100.0 - 50.0];
+        let shape = if k % 4 == 3 {
+            Shape::Circle {
+                center,
+                radius: 0.1 + 0.3 * unit(),
+            }
+        } else {
+            Shape::Rect {
+                center,
+                half_extents: [0.1 + 0.4 * unit(), 0.1 + 0.4 * unit()],
+                yaw: unit() * std::f64::consts::PI,
+            }
+        };
+        scene.obstacles.push(Obstacle {
+            name: format!("Obstacle{k}"),
+            kind: if k % 4 == 3 {
+                ObstacleKind::Cylinder
+            } else {
+                ObstacleKind::Box
+            },
+            shapes: vec![shape],
+        });
+    }
+    Ok(scene.with_robots(16, seed)?)
+}
+
+fn scan_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
+    let scene = Arc::new(obstacle_field(a.obstacles, a.seed)?);
+    let mut world = World::new(scene.clone(), a.seed);
+    let robots = scene.robots.len();
+    for k in 0..robots * 4 {
+        world.scan_robot(k % robots); // warm the caches and scratch buffers
+    }
+    let samples: Vec<f64> = (0..a.scans.max(1))
+        .map(|k| {
+            let t = Instant::now();
+            world.scan_robot(k % robots);
+            t.elapsed().as_secs_f64()
+        })
+        .collect();
+    let hits: usize = world
+        .robots()
+        .iter()
+        .filter_map(|r| r.scan.as_ref())
+        .map(|s| {
+            s.ranges
+                .iter()
+                .filter(|d| **d < world.beam_fan().range)
+                .count()
+        })
+        .sum();
+    let scan_us = median_us(samples);
+    eprintln!(
+        "scan: {} obstacles in 100 m x 100 m, {robots} viewpoints, median {scan_us:.2} us per 684-ray scan ({:.0} % of rays hit)",
+        a.obstacles,
+        100.0 * hits as f64 / (robots * world.beam_fan().len()) as f64
+    );
+    Ok(json!({
+        "bench": "scan",
+        "obstacles": a.obstacles,
+        "scan_us_median": scan_us,
+    }))
+}
+
+fn lockstep_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
+    let steps = if a.steps == 0 { 10_000 } else { a.steps };
+    if a.clients == 0 {
+        bail!("--clients must be at least 1");
+    }
+    let base = simx_scenes::load(&a.scene)?;
+    let scene = Arc::new(base.with_robots(a.clients, a.seed)?);
+    let mut config = ServerConfig::new(scene.clone());
+    config.sim.pacing = Pacing::Sync;
+    config.sim.client_timeout = Duration::from_secs(30);
+    let server = EmbeddedServer::start(config)?;
+    let addr = server.addr().to_string();
+    let ready = Arc::new(Barrier::new(a.clients + 1));
+    let workers: Vec<_> = scene
+        .robots
+        .iter()
+        .enumerate()
+        .map(|(k, robot)| {
+            let addr = addr.clone();
+            let suffix = robot.name_suffix().to_string();
+            let ready = ready.clone();
+            let seed = a.seed.wrapping_add(k as u64);
+            std::thread::spawn(move || lockstep_client(&addr, &suffix, steps, seed, &ready))
+        })
+        .collect();
+    ready.wait();
+    let t0 = Instant::now();
+    let mut last_steps = Vec::new();
+    for w in workers {
+        last_steps.push(
+            w.join()
+                .map_err(|_| anyhow::anyhow!("a client thread panicked"))??,
+        );
+    }
+    let elapsed = t0.elapsed().as_secs_f64();
+    server.stop()?;
+    let steps_per_s = steps as f64 / elapsed;
+    eprintln!(
+        "lockstep {}: {} clients x {steps} steps in {elapsed:.3} s = {steps_per_s:.0} steps/s per client, {:.0} client-steps/s; every client saw every step exactly once",
+        scene.name,
+        a.clients,
+        steps_per_s * a.clients as f64,
+    );
+    Ok(json!({
+        "bench": "lockstep",
+        "scene": scene.name,
+        "clients": a.clients,
+        "steps": steps,
+        "steps_per_s": steps_per_s,
+        "aggregate_steps_per_s": steps_per_s * a.clients as f64,
+    }))
+}
+
+/// One lockstep client: per step, set its wheels, trigger, and read the
+/// pose and a full scan from the buffer. Fails if a step is ever missed or
+/// repeated. Returns the last step number it saw.
+fn lockstep_client(
+    addr: &str,
+    suffix: &str,
+    steps: u64,
+    seed: u64,
+    ready: &Barrier,
+) -> anyhow::Result<u64> {
+    let check = |rc: ReturnCode, what: &str| -> anyhow::Result<()> {
+        if rc != ReturnCode::OK {
+            bail!("{what} returned {rc:?}");
+        }
+        Ok(())
+    };
+    let mut simx = Simx::start(addr, true, Duration::from_secs(30), "simx-bench")?;
+    let handle = |simx: &mut Simx, name: String| -> anyhow::Result<i32> {
+        let (rc, h) = simx.get_object_handle(&name, OpMode::OneshotWait);
+        check(rc, &name)?;
+        Ok(h)
+    };
+    let reference = handle(&mut simx, format!("youBot_center{suffix}"))?;
+    let sensor = handle(&mut simx, format!("fastHokuyo_sensor1{suffix}"))?;
+    let mut wheels = [0; 4];
+    for (w, name) in wheels.iter_mut().zip(["fl", "rl", "rr", "fr"]) {
+        *w = handle(&mut simx, format!("rollingJoint_{name}{suffix}"))?;
+    }
+    let robot = handle(&mut simx, format!("youBot{suffix}"))?;
+    check(simx.claim_robot(robot), "claim_robot")?;
+    check(simx.synchronous(true), "synchronous")?;
+    check(
+        simx.set_integer_signal(HOKUYO_SIGNAL, 2, OpMode::OneshotWait),
+        "set_integer_signal",
+    )?;
+    simx.get_object_position(reference, -1, OpMode::Streaming);
+    simx.read_hokuyo(sensor, OpMode::Streaming);
+    check(
+        simx.start_simulation(OpMode::OneshotWait),
+        "start_simulation",
+    )?;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    ready.wait();
+    let mut previous: Option<u64> = None;
+    for k in 0..steps {
+        // Batch the wheel targets with the trigger: one message, one round trip per step.
+        if k % 100 == 0 {
+            simx.pause_communication(true);
+            for (w, t) in wheels.iter().zip(arc_targets(&mut rng)) {
+                simx.set_joint_target_velocity(*w, t * 0.2, OpMode::Oneshot);
+            }
+        }
+        check(simx.synchronous_trigger(), "synchronous_trigger")?;
+        simx.pause_communication(false);
+        let step = simx
+            .get_in_message_info()
+            .context("no reply header after a trigger")?
+            .step;
+        if let Some(p) = previous {
+            if step != p + 1 {
+                bail!("client {suffix:?} saw step {step} after step {p}");
+            }
+        }
+        previous = Some(step);
+        let (rc, _pose) = simx.get_object_position(reference, -1, OpMode::Buffer);
+        check(rc, "get_object_position(buffer)")?;
+        let (rc, scan) = simx.read_hokuyo(sensor, OpMode::Buffer);
+        check(rc, "read_hokuyo(buffer)")?;
+        let scan = scan.context("empty scan")?;
+        if scan.step != step {
+            bail!("scan of step {} read after step {step}", scan.step);
+        }
+    }
+    simx.finish();
+    Ok(previous.unwrap_or(0))
+}
+
+/// Connect and disconnect `--connections` times, printing the server
+/// process's resident memory along the way (the server runs in-process).
+fn churn_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
+    let scene = Arc::new(simx_scenes::load(&a.scene)?);
+    let mut config = ServerConfig::new(scene);
+    config.sim.pacing = Pacing::Sync;
+    let server = EmbeddedServer::start(config)?;
+    let addr = server.addr().to_string();
+    let mut samples = Vec::new();
+    let t0 = Instant::now();
+    for k in 0..a.connections {
+        let mut simx = Simx::start(&addr, false, Duration::from_secs(10), "churn")?;
+        let (rc, _) = simx.get_object_position(1, -1, OpMode::Streaming);
+        let _ = rc;
+        let (rc, _) = simx.get_ping_time();
+        if rc != ReturnCode::OK {
+            bail!("ping failed on connection {k}: {rc:?}");
+        }
+        simx.finish();
+        if k % (a.connections / 10).max(1) == 0 || k + 1 == a.connections {
+            let rss = resident_kib();
+            eprintln!("after {:>6} connections: resident {rss} KiB", k + 1);
+            samples.push(json!({"connections": k + 1, "rss_kib": rss}));
+        }
+    }
+    let elapsed = t0.elapsed().as_secs_f64();
+    server.stop()?;
+    Ok(json!({
+        "bench": "churn",
+        "connections": a.connections,
+        "connections_per_s": a.connections as f64 / elapsed,
+        "rss_kib": samples,
+    }))
+}
+
+/// Resident set size of this process, KiB (Linux; 0 elsewhere).
+fn resident_kib() -> u64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmRSS:"))
+                .and_then(|l| l.split_whitespace().nth(1))
+                .and_then(|v| v.parse().ok())
+        })
+        .unwrap_or(0)
+}

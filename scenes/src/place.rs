@@ -1,0 +1,137 @@
+//! Seeded placement of extra robots in a scene's free space (for benchmarks
+//! and crowd experiments).
+
+use crate::error::SceneError;
+use crate::model::{Pose2, RobotModel, RobotSpec, Scene};
+
+/// Spacing of the candidate lattice, metres: a youBot's bounding disc
+/// (radius 0.353 m) plus a 0.05 m gap on each side fits twice in it.
+const LATTICE_SPACING: f64 = 0.81;
+
+/// Clearance kept between a placed robot's bounding disc and any obstacle, metres.
+const OBSTACLE_GAP: f64 = 0.05;
+
+impl Scene {
+    /// A copy of the scene with youBots added until it has `total` robots.
+    ///
+    /// New robots are named as V-REP names copies (`youBot#0`, `youBot#1`, …,
+    /// skipping names in use). Their positions are points of a 0.81 m lattice
+    /// over the bounds whose footprint disc keeps 5 cm from every obstacle and
+    /// robot, taken in an order shuffled by `seed`; their yaws are seeded too.
+    /// The same scene, `total` and `seed` always give the same robots.
+    pub fn with_robots(&self, total: usize, seed: u64) -> Result<Scene, SceneError> {
+        let mut scene = self.clone();
+        if total <= scene.robots.len() {
+            scene.robots.truncate(total);
+            return Ok(scene);
+        }
+        let model = RobotModel::YouBot;
+        let radius = model.footprint_radius();
+        let mut rng = SplitMix64(seed ^ 0x5EED_0000_0B07);
+        let mut candidates = Vec::new();
+        let (min, max) = (scene.bounds.min, scene.bounds.max);
+        let mut y = min[1] + radius + OBSTACLE_GAP;
+        while y <= max[1] - radius - OBSTACLE_GAP {
+            let mut x = min[0] + radius + OBSTACLE_GAP;
+            while x <= max[0] - radius - OBSTACLE_GAP {
+                candidates.push([x, y]);
+                x += LATTICE_SPACING;
+            }
+            y += LATTICE_SPACING;
+        }
+        // Fisher–Yates with the seeded generator.
+        for i in (1..candidates.len()).rev() {
+            let j = (rng.next() % (i as u64 + 1)) as usize;
+            candidates.swap(i, j);
+        }
+        let mut copy_index = 0usize;
+        for p in candidates {
+            if scene.robots.len() == total {
+                break;
+            }
+            let clear_of_obstacles = scene
+                .shapes()
+                .all(|s| s.signed_distance(p) > radius + OBSTACLE_GAP);
+            let clear_of_robots = scene.robots.iter().all(|r| {
+                let other = r.model.footprint_radius();
+                (r.start.x - p[0]).hypot(r.start.y - p[1]) > radius + other + OBSTACLE_GAP
+            });
+            if !(clear_of_obstacles && clear_of_robots) {
+                continue;
+            }
+            let name = loop {
+                let n = format!("youBot#{copy_index}");
+                copy_index += 1;
+                if scene.robot_index(&n).is_none() && !scene.robots.iter().any(|r| r.name == n) {
+                    break n;
+                }
+            };
+            let yaw = (rng.next() >> 11) as f64 / (1u64 << 53) as f64 * std::f64::consts::TAU
+                - std::f64::consts::PI;
+            scene.robots.push(RobotSpec {
+                model,
+                name,
+                start: Pose2 {
+                    x: p[0],
+                    y: p[1],
+                    yaw,
+                },
+            });
+        }
+        if scene.robots.len() < total {
+            return Err(SceneError::Crowded {
+                scene: scene.name.clone(),
+                requested: total,
+                fits: scene.robots.len(),
+            });
+        }
+        Ok(scene)
+    }
+}
+
+/// SplitMix64: a tiny, well-known seeded generator, enough to shuffle a list.
+struct SplitMix64(u64);
+
+impl SplitMix64 {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::builtin;
+
+    #[test]
+    fn placed_robots_are_seeded_free_and_apart() {
+        let base = builtin("thesis_room").unwrap();
+        let a = base.with_robots(60, 7).unwrap();
+        let b = base.with_robots(60, 7).unwrap();
+        let c = base.with_robots(60, 8).unwrap();
+        assert_eq!(a.robots, b.robots);
+        assert_ne!(a.robots, c.robots);
+        assert_eq!(a.robots.len(), 60);
+        assert_eq!(a.robots[0], base.robots[0]);
+        assert_eq!(a.robots[1].name, "youBot#0");
+        for (i, r) in a.robots.iter().enumerate() {
+            let p = [r.start.x, r.start.y];
+            let radius = r.model.footprint_radius();
+            assert!(a.shapes().all(|s| s.signed_distance(p) > radius));
+            assert!(a.bounds.contains(p));
+            for o in &a.robots[..i] {
+                assert!((o.start.x - p[0]).hypot(o.start.y - p[1]) > 2.0 * radius);
+            }
+        }
+    }
+
+    #[test]
+    fn too_many_robots_is_a_clear_error() {
+        let base = builtin("empty_room").unwrap();
+        let e = base.with_robots(10_000, 1).unwrap_err().to_string();
+        assert!(e.contains("10000") && e.contains("empty_room"), "{e}");
+    }
+}
