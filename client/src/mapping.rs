@@ -145,53 +145,61 @@ impl OccupancyGrid {
 }
 
 /// The cells whose centres lie inside or on `poly`.
+///
+/// A scanline fill: every edge adds its crossings to the rows it spans
+/// (half-open in y, so a vertex is counted once), each row's crossings are
+/// paired left to right, and edges or vertices lying exactly on a row's
+/// centre line count as inside. The work grows with the rows the edges
+/// span, not with rows × edges.
 pub fn polygon_cells(spec: &GridSpec, poly: &[Vec2]) -> Vec<(usize, usize)> {
     let mut out = Vec::new();
     if poly.len() < 3 {
         return out;
     }
     let n = poly.len();
-    let (ymin, ymax) = poly
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
-            (a.min(p[1]), b.max(p[1]))
-        });
     let res = spec.resolution;
     let row_of = |y: f64| (y - spec.origin[1]) * res - 0.5;
-    let r0 = row_of(ymin).ceil().max(0.0) as usize;
-    let r1 = (row_of(ymax).floor() as i64).min(spec.rows as i64 - 1);
-    let mut xs: Vec<f64> = Vec::new();
-    for row in r0 as i64..=r1 {
-        let y = spec.origin[1] + (row as f64 + 0.5) / res;
-        xs.clear();
-        // Edges that lie on this scanline: their span counts as inside.
-        let mut on_edge: Vec<(f64, f64)> = Vec::new();
-        for i in 0..n {
-            let a = poly[i];
-            let b = poly[(i + 1) % n];
+    let row_y = |row: i64| spec.origin[1] + (row as f64 + 0.5) / res;
+    let last_row = spec.rows as i64 - 1;
+    // (row, x) crossings, and (row, x0, x1) spans that lie on a row's centre line.
+    let mut crossings: Vec<(i64, f64)> = Vec::new();
+    let mut on_line: Vec<(i64, f64, f64)> = Vec::new();
+    for i in 0..n {
+        let a = poly[i];
+        let b = poly[(i + 1) % n];
+        let (lo, hi) = if a[1] < b[1] { (a, b) } else { (b, a) };
+        // Candidate rows, one of margin each side; the exact tests below decide.
+        let k0 = (row_of(lo[1]).floor() as i64 - 1).max(0);
+        let k1 = (row_of(hi[1]).ceil() as i64 + 1).min(last_row);
+        for row in k0..=k1 {
+            let y = row_y(row);
             if a[1] == y && b[1] == y {
-                on_edge.push((a[0].min(b[0]), a[0].max(b[0])));
-                continue;
-            }
-            // Half-open rule: count an edge if y is in [min, max).
-            let (lo, hi) = if a[1] < b[1] { (a, b) } else { (b, a) };
-            if y >= lo[1] && y < hi[1] {
-                xs.push(lo[0] + (y - lo[1]) * (hi[0] - lo[0]) / (hi[1] - lo[1]));
+                on_line.push((row, a[0].min(b[0]), a[0].max(b[0])));
+            } else if y >= lo[1] && y < hi[1] {
+                crossings.push((row, lo[0] + (y - lo[1]) * (hi[0] - lo[0]) / (hi[1] - lo[1])));
             } else if y == hi[1] {
-                // A vertex exactly on the scanline: it is on the boundary, hence inside.
-                on_edge.push((hi[0], hi[0]));
+                on_line.push((row, hi[0], hi[0]));
             }
         }
-        xs.sort_by(|a, b| a.total_cmp(b));
-        let mut spans: Vec<(f64, f64)> = xs.chunks_exact(2).map(|p| (p[0], p[1])).collect();
-        spans.extend(on_edge);
-        for (xa, xb) in spans {
-            let c0 = ((xa - spec.origin[0]) * res - 0.5).ceil().max(0.0) as i64;
-            let c1 = (((xb - spec.origin[0]) * res - 0.5).floor() as i64).min(spec.cols as i64 - 1);
-            for col in c0..=c1 {
-                out.push((col as usize, row as usize));
-            }
+    }
+    crossings.sort_by(|p, q| p.0.cmp(&q.0).then(p.1.total_cmp(&q.1)));
+    let mut emit = |row: i64, xa: f64, xb: f64| {
+        let c0 = ((xa - spec.origin[0]) * res - 0.5).ceil().max(0.0) as i64;
+        let c1 = (((xb - spec.origin[0]) * res - 0.5).floor() as i64).min(spec.cols as i64 - 1);
+        for col in c0..=c1 {
+            out.push((col as usize, row as usize));
         }
+    };
+    let mut rest = &crossings[..];
+    while let Some(&(row, _)) = rest.first() {
+        let len = rest.iter().take_while(|c| c.0 == row).count();
+        for pair in rest[..len].chunks_exact(2) {
+            emit(row, pair[0].1, pair[1].1);
+        }
+        rest = &rest[len..];
+    }
+    for (row, xa, xb) in on_line {
+        emit(row, xa, xb);
     }
     out
 }

@@ -8,6 +8,18 @@
 //! Replies are read whenever the client waits for one, and every reply
 //! carries fresh stream values, so after `synchronous_trigger` and one
 //! blocking call (`get_ping_time`) every buffer read is post-step.
+//!
+//! Sending follows V-REP's communication thread, which sends the whole
+//! outbox once per cycle (5 ms by default): calls that do not wait are
+//! queued and go out with the next call made a cycle or more after the
+//! previous send, or with the next blocking call, whichever comes first.
+//! So `youbot_drive` followed by `synchronous_trigger` is one message, as
+//! it usually is in V-REP. While streams are active, a call made a cycle
+//! after the previous send also sends an empty message, so that buffer
+//! reads in a real-time loop see fresh values; replies that have arrived
+//! are taken in at every call, without waiting. Unlike V-REP there is no
+//! background thread: a queued command waits for the client's next call
+//! (or [`Simx::finish`]).
 
 use std::collections::BTreeMap;
 use std::io::{Read, Write};
@@ -49,7 +61,27 @@ pub struct Simx {
     lost: Option<String>,
     nonblocking: bool,
     read_timeout: Option<Duration>,
+    spin: Duration,
+    /// Moving average of how long blocking calls waited for their reply.
+    wait_estimate: Duration,
+    /// Start of the latest send, for the communication cycle.
+    last_send: Instant,
+    /// Communication cycle (V-REP's `commThreadCycleInMs`).
+    cycle: Duration,
+    /// Whether any stream was ever asked for (then empty messages fetch fresh values).
+    streaming: bool,
+    /// Read buffer, allocated once (a fresh zeroed array per read shows in profiles).
+    chunk: Box<[u8]>,
 }
+
+/// Default communication cycle: V-REP's default `commThreadCycleInMs` of 5 ms.
+pub const DEFAULT_CYCLE: Duration = Duration::from_millis(5);
+
+/// Default spin of blocking calls before they sleep (see [`Simx::set_spin`]).
+pub const DEFAULT_SPIN: Duration = Duration::from_micros(100);
+
+/// Bytes asked of the socket per read.
+const READ_CHUNK: usize = 64 * 1024;
 
 impl Simx {
     /// `simxStart`: connect to `addr` and shake hands.
@@ -108,6 +140,16 @@ impl Simx {
             lost: None,
             nonblocking: false,
             read_timeout: None,
+            spin: if std::thread::available_parallelism().is_ok_and(|n| n.get() >= 2) {
+                DEFAULT_SPIN
+            } else {
+                Duration::ZERO
+            },
+            wait_estimate: Duration::ZERO,
+            last_send: Instant::now(),
+            cycle: DEFAULT_CYCLE,
+            streaming: false,
+            chunk: vec![0; READ_CHUNK].into_boxed_slice(),
         };
         simx.send_frame(&ClientFrame::Hello {
             protocol: PROTOCOL_NAME.into(),
@@ -134,6 +176,19 @@ impl Simx {
             Ok(None) => Err(err("no handshake reply within the time-out".into())),
             Err(e) => Err(err(e.to_string())),
         }
+    }
+
+    /// Poll the socket for up to `spin` before sleeping in a blocking call.
+    ///
+    /// Waking a sleeping thread costs tens of microseconds on many machines,
+    /// as much as a whole lockstep step; a client gets its replies sooner by
+    /// spinning briefly instead. The spin is adaptive: it is used only while
+    /// the recent blocking calls were answered within `spin`, so clients that
+    /// wait long (many clients on few cores, a slow server) sleep as usual.
+    /// The default is [`DEFAULT_SPIN`] on machines with two or more cores
+    /// and zero (never spin) on one core.
+    pub fn set_spin(&mut self, spin: Duration) {
+        self.spin = spin;
     }
 
     /// The server's id for this connection.
@@ -170,9 +225,17 @@ impl Simx {
         self.lost.as_deref()
     }
 
-    /// `simxFinish`: close the connection. Pending oneshot commands are sent first.
+    /// The communication cycle: how long non-waiting calls may be held to go
+    /// out together (see the module docs). Zero sends every call at once.
+    pub fn set_cycle(&mut self, cycle: Duration) {
+        self.cycle = cycle;
+    }
+
+    /// `simxFinish`: close the connection. Queued commands are sent first.
     pub fn finish(&mut self) {
-        let _ = self.flush(false);
+        if self.stream.is_some() && self.lost.is_none() && !self.outbox.is_empty() {
+            let _ = self.send_outbox();
+        }
         if let Some(s) = self.stream.take() {
             let _ = s.shutdown(std::net::Shutdown::Both);
         }
@@ -192,6 +255,9 @@ impl Simx {
 
     /// Read one server frame, waiting until `deadline` (None: only what is already available).
     fn read_server_frame(&mut self, deadline: Option<Instant>) -> Result<Option<ServerFrame>> {
+        // Adaptive: spin only while replies have been coming back within the spin window.
+        let spin_until = (deadline.is_some() && self.wait_estimate < self.spin)
+            .then(|| Instant::now() + self.spin);
         loop {
             match try_decode::<ServerFrame>(&self.buf) {
                 Ok(Some((frame, used))) => {
@@ -206,7 +272,16 @@ impl Simx {
                 .as_mut()
                 .ok_or_else(|| ClientError::Disconnected("not connected".into()))?;
             // Switch socket modes only when they change: each switch is a system call.
+            let spinning = spin_until.is_some_and(|t| Instant::now() < t);
             let set = match deadline {
+                _ if spinning => {
+                    if self.nonblocking {
+                        Ok(())
+                    } else {
+                        self.nonblocking = true;
+                        stream.set_nonblocking(true)
+                    }
+                }
                 None if !self.nonblocking => {
                     self.nonblocking = true;
                     stream.set_nonblocking(true)
@@ -232,14 +307,16 @@ impl Simx {
                 }
             };
             set.map_err(|e| ClientError::Disconnected(e.to_string()))?;
-            let mut chunk = [0u8; 64 * 1024];
-            match stream.read(&mut chunk) {
+            match stream.read(&mut self.chunk) {
                 Ok(0) => {
                     return Err(ClientError::Disconnected(
                         "the server closed the connection".into(),
                     ))
                 }
-                Ok(n) => self.buf.extend_from_slice(&chunk[..n]),
+                Ok(n) => self.buf.extend_from_slice(&self.chunk[..n]),
+                Err(e) if spinning && e.kind() == std::io::ErrorKind::WouldBlock => {
+                    std::hint::spin_loop();
+                }
                 Err(e)
                     if matches!(
                         e.kind(),
@@ -314,10 +391,8 @@ impl Simx {
 
     /// Send the outbox as one request. With `wait`, read replies until this
     /// one has arrived or the time-out passes (`Ok(false)`).
-    fn flush(&mut self, wait: bool) -> Result<bool> {
-        if self.outbox.is_empty() && !wait {
-            return Ok(true);
-        }
+    /// Send the outbox (possibly empty) as one request; returns its seq.
+    fn send_outbox(&mut self) -> Result<u64> {
         if self.lost.is_some() {
             return Err(ClientError::Disconnected(
                 self.lost.clone().unwrap_or_default(),
@@ -326,23 +401,50 @@ impl Simx {
         self.seq += 1;
         let seq = self.seq;
         let commands = std::mem::take(&mut self.outbox);
+        self.streaming |= commands.iter().any(|c| c.mode == WireMode::Stream);
         self.sent.insert(
             seq,
             commands.iter().map(|c| (c.call.key(), c.mode)).collect(),
         );
+        self.last_send = Instant::now();
         if let Err(e) = self.send_frame(&ClientFrame::Request(Request { seq, commands })) {
             self.mark_lost(e.to_string());
             return Err(e);
         }
-        if !wait {
-            // Replies to calls that do not wait are read with the next blocking call.
-            return Ok(true);
+        Ok(seq)
+    }
+
+    /// What V-REP's communication thread would have done by now: take in
+    /// the replies that have arrived, and, a cycle after the previous send,
+    /// send what is queued (or an empty message while streams are active).
+    fn pump(&mut self) -> Result<()> {
+        if self.stream.is_none() || self.lost.is_some() {
+            return Ok(());
         }
-        let deadline = Instant::now() + self.timeout;
+        while let Some(frame) = self.read_server_frame(None).inspect_err(|e| {
+            self.mark_lost(e.to_string());
+        })? {
+            self.absorb(frame);
+        }
+        let due = self.last_send.elapsed() >= self.cycle;
+        if due && !self.paused && (!self.outbox.is_empty() || self.streaming) {
+            self.send_outbox()?;
+        }
+        Ok(())
+    }
+
+    /// Send the outbox and wait for its reply. Ok(false) on time-out.
+    fn flush(&mut self, wait: bool) -> Result<bool> {
+        if !wait {
+            return self.pump().map(|_| true);
+        }
+        let seq = self.send_outbox()?;
+        let sent_at = Instant::now();
+        let deadline = sent_at + self.timeout;
         loop {
-            let frame = match self.read_server_frame(if wait { Some(deadline) } else { None }) {
+            let frame = match self.read_server_frame(Some(deadline)) {
                 Ok(Some(f)) => f,
-                Ok(None) => return Ok(!wait),
+                Ok(None) => return Ok(false),
                 Err(e) => {
                     self.mark_lost(e.to_string());
                     return Err(e);
@@ -354,7 +456,8 @@ impl Simx {
                     self.lost.clone().unwrap_or_default(),
                 ));
             }
-            if wait && got == Some(seq) {
+            if got == Some(seq) {
+                self.wait_estimate = (self.wait_estimate * 3 + sent_at.elapsed()) / 4;
                 return Ok(true);
             }
         }
@@ -401,6 +504,9 @@ impl Simx {
             );
         }
         let key = call.key();
+        if matches!(mode, OpMode::Buffer | OpMode::Remove) && self.pump().is_err() {
+            return (ReturnCode::LOCAL_ERROR, None);
+        }
         let wire = match mode {
             OpMode::Buffer => return self.lookup(&key, false),
             OpMode::Remove => {

@@ -23,18 +23,29 @@ fn config() -> impl bincode::config::Config {
 
 /// Encode `msg` as one frame (length prefix included).
 pub fn encode_frame<T: Serialize>(msg: &T) -> Result<Vec<u8>, ProtocolError> {
-    let mut out = vec![0u8; 4];
-    bincode::serde::encode_into_std_write(msg, &mut out, config())
-        .map_err(|e| ProtocolError::Encode(e.to_string()))?;
-    let len = (out.len() - 4) as u32;
-    if len > MAX_FRAME_LEN {
+    let mut out = Vec::new();
+    encode_frame_into(msg, &mut out)?;
+    Ok(out)
+}
+
+/// [`encode_frame`], appending the frame to `out` (left as it was on error).
+pub fn encode_frame_into<T: Serialize>(msg: &T, out: &mut Vec<u8>) -> Result<(), ProtocolError> {
+    let start = out.len();
+    out.extend_from_slice(&[0u8; 4]);
+    if let Err(e) = bincode::serde::encode_into_std_write(msg, out, config()) {
+        out.truncate(start);
+        return Err(ProtocolError::Encode(e.to_string()));
+    }
+    let len = out.len() - start - 4;
+    if len > MAX_FRAME_LEN as usize {
+        out.truncate(start);
         return Err(ProtocolError::FrameTooLarge {
-            len,
+            len: u32::try_from(len).unwrap_or(u32::MAX),
             max: MAX_FRAME_LEN,
         });
     }
-    out[..4].copy_from_slice(&len.to_le_bytes());
-    Ok(out)
+    out[start..start + 4].copy_from_slice(&(len as u32).to_le_bytes());
+    Ok(())
 }
 
 /// Body length announced by a frame header, checked against the limit.

@@ -17,7 +17,8 @@ pub mod message;
 pub mod types;
 
 pub use codec::{
-    decode_body, encode_frame, frame_len, read_frame, try_decode, write_frame, MAX_FRAME_LEN,
+    decode_body, encode_frame, encode_frame_into, frame_len, read_frame, try_decode, write_frame,
+    MAX_FRAME_LEN,
 };
 pub use error::ProtocolError;
 pub use message::*;

@@ -3,13 +3,13 @@
 use std::future::Future;
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicU32, Ordering};
-use std::sync::mpsc::Sender;
 use std::sync::Arc;
 use std::time::Duration;
 
 use simx_protocol::{frame_len, ClientFrame, ServerFrame, PROTOCOL_NAME, PROTOCOL_VERSION};
 use tokio::io::{AsyncReadExt, AsyncWriteExt, BufReader};
 use tokio::net::{TcpListener, TcpStream};
+use tokio::sync::mpsc::UnboundedSender;
 use tokio::sync::{oneshot, watch, Semaphore};
 use tokio::task::JoinSet;
 use tracing::{info, info_span, warn, Instrument};
@@ -59,11 +59,8 @@ pub async fn run(
     config: ServerConfig,
     shutdown: impl Future<Output = ()>,
 ) -> Result<()> {
-    let (sim_tx, sim_rx) = std::sync::mpsc::channel();
-    let sim_config = config.sim.clone();
-    let sim_thread = std::thread::Builder::new()
-        .name("simx-sim".into())
-        .spawn(move || run_sim(sim_config, sim_rx))?;
+    let (sim_tx, sim_rx) = tokio::sync::mpsc::unbounded_channel();
+    let sim_task = tokio::spawn(run_sim(config.sim.clone(), sim_rx));
     let (stop_tx, stop_rx) = watch::channel(false);
     let limit = Arc::new(Semaphore::new(config.max_clients));
     let next_id = Arc::new(AtomicU32::new(1));
@@ -119,16 +116,16 @@ pub async fn run(
         warn!("some connections did not close in time");
         tasks.abort_all();
     }
-    match sim_thread.join() {
+    match sim_task.await {
         Ok(r) => r,
-        Err(_) => Err(Error::NotAllowed("the simulation thread panicked".into())),
+        Err(_) => Err(Error::NotAllowed("the simulation task panicked".into())),
     }
 }
 
 struct Connection {
     id: u32,
     peer: SocketAddr,
-    sim: Sender<SimMsg>,
+    sim: UnboundedSender<SimMsg>,
     stop: watch::Receiver<bool>,
     scene: String,
     time_step: f64,
@@ -269,6 +266,8 @@ impl Connection {
         wr: &mut tokio::net::tcp::OwnedWriteHalf,
         kill: &mut watch::Receiver<bool>,
     ) -> Result<()> {
+        // Encoded replies not yet written; always empty while waiting for the network.
+        let mut out = Vec::with_capacity(64 * 1024);
         loop {
             let frame = tokio::select! {
                 f = read_frame(rd) => f,
@@ -326,12 +325,26 @@ impl Connection {
                 _ = self.stop.changed() => ServerFrame::Shutdown,
             };
             let end = !matches!(reply, ServerFrame::Reply(_));
-            write_frame(wr, &reply).await?;
+            simx_protocol::encode_frame_into(&reply, &mut out)
+                .map_err(|e| Error::Protocol(e.to_string()))?;
+            // When the client's next request is already here (a non-waiting
+            // call followed by a trigger, say), answer both with one write.
+            if end || !complete_frame_buffered(rd.buffer()) {
+                wr.write_all(&out).await?;
+                out.clear();
+            }
             if end {
                 return Ok(());
             }
         }
     }
+}
+
+/// True if `buffered` starts with a whole frame (header and body).
+fn complete_frame_buffered(buffered: &[u8]) -> bool {
+    buffered.len() >= 4
+        && frame_len(buffered[..4].try_into().unwrap_or_default())
+            .is_ok_and(|len| buffered.len() >= 4 + len)
 }
 
 /// A server running on its own threads, bound to a loopback port.
@@ -352,8 +365,7 @@ impl EmbeddedServer {
         let thread = std::thread::Builder::new()
             .name("simx-server".into())
             .spawn(move || {
-                let rt = tokio::runtime::Builder::new_multi_thread()
-                    .worker_threads(2)
+                let rt = tokio::runtime::Builder::new_current_thread()
                     .enable_all()
                     .build()?;
                 rt.block_on(async move {

@@ -1,13 +1,14 @@
-//! The simulation thread: the one owner of the [`World`].
+//! The simulation task: the one owner of the [`World`].
 //!
 //! Connection tasks send [`SimMsg`]s over a channel and await a oneshot
 //! reply; nothing else touches the world, so no lock is ever held across an
-//! await. The thread steps the world according to the pacing mode and the
+//! await. The task steps the world according to the pacing mode and the
 //! lockstep barrier, executes every command of a request against the same
-//! state, and attaches fresh stream values to replies.
+//! state, and attaches fresh stream values to replies. It runs on the same
+//! runtime as the connections, so a lockstep round trip costs no thread
+//! hand-over inside the server.
 
 use std::collections::BTreeMap;
-use std::sync::mpsc::{Receiver, RecvTimeoutError, TryRecvError};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -16,6 +17,8 @@ use simx_protocol::{
     WireMode,
 };
 use simx_scenes::Scene;
+use tokio::sync::mpsc::error::TryRecvError;
+use tokio::sync::mpsc::UnboundedReceiver;
 use tokio::sync::{oneshot, watch};
 use tracing::{debug, info, warn};
 
@@ -132,8 +135,11 @@ struct Sim {
     next_free_step: Instant,
 }
 
-/// Run the simulation thread until [`SimMsg::Shutdown`] or until every sender is gone.
-pub fn run_sim(config: SimConfig, rx: Receiver<SimMsg>) -> Result<()> {
+/// Steps run back to back in fast mode before the task lets the connections run.
+const FAST_BURST: Duration = Duration::from_millis(1);
+
+/// Run the simulation until [`SimMsg::Shutdown`] or until every sender is gone.
+pub async fn run_sim(config: SimConfig, mut rx: UnboundedReceiver<SimMsg>) -> Result<()> {
     let world = World::new(config.scene.clone(), config.seed);
     let recorder = match &config.record {
         Some(path) => Some(Recorder::create(path, &world)?),
@@ -155,32 +161,52 @@ pub fn run_sim(config: SimConfig, rx: Receiver<SimMsg>) -> Result<()> {
         config,
     };
     loop {
-        let msg = if sim.free_running() && sim.config.pacing == Pacing::Fast {
-            match rx.try_recv() {
-                Ok(m) => Some(m),
-                Err(TryRecvError::Empty) => None,
-                Err(TryRecvError::Disconnected) => break,
+        if sim.free_running() && sim.config.pacing == Pacing::Fast {
+            // Step in bursts, taking messages between steps, then yield to the connections.
+            let burst_end = Instant::now() + FAST_BURST;
+            while sim.free_running() && Instant::now() < burst_end {
+                match rx.try_recv() {
+                    Ok(SimMsg::Shutdown) | Err(TryRecvError::Disconnected) => {
+                        sim.shutdown();
+                        return Ok(());
+                    }
+                    Ok(m) => sim.handle(m),
+                    Err(TryRecvError::Empty) => {}
+                }
+                sim.advance();
             }
-        } else {
-            let wait = sim
-                .next_deadline()
-                .map(|d| d.saturating_duration_since(Instant::now()));
-            match wait {
-                Some(w) => match rx.recv_timeout(w) {
-                    Ok(m) => Some(m),
-                    Err(RecvTimeoutError::Timeout) => None,
-                    Err(RecvTimeoutError::Disconnected) => break,
+            tokio::task::yield_now().await;
+            continue;
+        }
+        let msg = match sim.next_deadline() {
+            Some(deadline) => tokio::select! {
+                m = rx.recv() => match m {
+                    Some(m) => Some(m),
+                    None => break,
                 },
-                None => match rx.recv() {
-                    Ok(m) => Some(m),
-                    Err(_) => break,
-                },
-            }
+                _ = tokio::time::sleep_until(deadline.into()) => None,
+            },
+            None => match rx.recv().await {
+                Some(m) => Some(m),
+                None => break,
+            },
         };
         match msg {
             Some(SimMsg::Shutdown) => break,
             Some(m) => sim.handle(m),
             None => {}
+        }
+        // Take whatever else has arrived before stepping, so that triggers
+        // sent together are released by one step.
+        loop {
+            match rx.try_recv() {
+                Ok(SimMsg::Shutdown) => {
+                    sim.shutdown();
+                    return Ok(());
+                }
+                Ok(m) => sim.handle(m),
+                Err(_) => break,
+            }
         }
         sim.advance();
     }
@@ -253,7 +279,10 @@ impl Sim {
             });
             return;
         };
-        state.last_activity = Instant::now();
+        // Empty messages are the client library's keep-alive polls, not a sign of a live control loop.
+        if !request.commands.is_empty() {
+            state.last_activity = Instant::now();
+        }
         if state.pending.is_some() {
             let _ = reply.send(ServerFrame::Fatal {
                 reason: "a request arrived while a trigger was pending".into(),

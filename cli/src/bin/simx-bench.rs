@@ -5,7 +5,7 @@
 //! ```text
 //! simx-bench world    [--scene NAME|FILE] [--robots N] [--steps K] [--seed S]
 //! simx-bench scan     [--obstacles N] [--scans K] [--seed S]
-//! simx-bench lockstep [--scene NAME|FILE] [--clients N] [--steps K] [--seed S]
+//! simx-bench lockstep [--scene NAME|FILE] [--clients N] [--steps K] [--seed S] [--spin-us U]
 //! simx-bench churn    [--connections N]
 //! ```
 
@@ -26,7 +26,7 @@ use simx_server::{EmbeddedServer, Pacing, ServerConfig};
 const USAGE: &str =
     "usage: simx-bench world    [--scene NAME|FILE] [--robots N] [--steps K] [--seed S]
        simx-bench scan     [--obstacles N] [--scans K] [--seed S]
-       simx-bench lockstep [--scene NAME|FILE] [--clients N] [--steps K] [--seed S]
+       simx-bench lockstep [--scene NAME|FILE] [--clients N] [--steps K] [--seed S] [--spin-us U]
        simx-bench churn    [--connections N]";
 
 struct Args {
@@ -38,6 +38,7 @@ struct Args {
     clients: usize,
     connections: usize,
     seed: u64,
+    spin_us: Option<u64>,
 }
 
 fn main() {
@@ -67,6 +68,7 @@ fn run() -> anyhow::Result<()> {
         clients: 1,
         connections: 10_000,
         seed: 1,
+        spin_us: None,
     };
     while let Some(flag) = it.next() {
         match flag.as_str() {
@@ -78,6 +80,7 @@ fn run() -> anyhow::Result<()> {
             "--clients" => a.clients = parse(&flag, it.next())?,
             "--connections" => a.connections = parse(&flag, it.next())?,
             "--seed" => a.seed = parse(&flag, it.next())?,
+            "--spin-us" => a.spin_us = Some(parse(&flag, it.next())?),
             "-h" | "--help" => {
                 println!("{USAGE}");
                 return Ok(());
@@ -261,7 +264,8 @@ fn lockstep_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
             let suffix = robot.name_suffix().to_string();
             let ready = ready.clone();
             let seed = a.seed.wrapping_add(k as u64);
-            std::thread::spawn(move || lockstep_client(&addr, &suffix, steps, seed, &ready))
+            let spin = a.spin_us.map(Duration::from_micros);
+            std::thread::spawn(move || lockstep_client(&addr, &suffix, steps, seed, spin, &ready))
         })
         .collect();
     ready.wait();
@@ -300,6 +304,7 @@ fn lockstep_client(
     suffix: &str,
     steps: u64,
     seed: u64,
+    spin: Option<Duration>,
     ready: &Barrier,
 ) -> anyhow::Result<u64> {
     let check = |rc: ReturnCode, what: &str| -> anyhow::Result<()> {
@@ -309,6 +314,9 @@ fn lockstep_client(
         Ok(())
     };
     let mut simx = Simx::start(addr, true, Duration::from_secs(30), "simx-bench")?;
+    if let Some(spin) = spin {
+        simx.set_spin(spin);
+    }
     let handle = |simx: &mut Simx, name: String| -> anyhow::Result<i32> {
         let (rc, h) = simx.get_object_handle(&name, OpMode::OneshotWait);
         check(rc, &name)?;

@@ -316,7 +316,7 @@ impl World {
         Ok((sensor * m..(sensor + 1) * m)
             .map(|i| {
                 let d = scan.ranges[i];
-                let (s, c) = self.fan.delta(i).sin_cos();
+                let (s, c) = self.fan.delta_sin_cos(i);
                 [d * s, 0.0, d * c, d]
             })
             .collect())

@@ -185,6 +185,8 @@ pub struct BeamFan {
     dirs: Vec<Vec2>,
     /// Angle of every beam from its sensor's view axis, radians.
     deltas: Vec<f64>,
+    /// `(sin, cos)` of every delta.
+    delta_sin_cos: Vec<(f64, f64)>,
     /// Maximum range, metres.
     pub range: f64,
 }
@@ -213,6 +215,7 @@ impl BeamFan {
             tan_half,
             axes,
             dirs,
+            delta_sin_cos: deltas.iter().map(|d| d.sin_cos()).collect(),
             deltas,
             range,
         }
@@ -241,6 +244,11 @@ impl BeamFan {
     /// Angle of beam `i` from its sensor's view axis, radians (positive towards sensor +x).
     pub fn delta(&self, i: usize) -> f64 {
         self.deltas[i]
+    }
+
+    /// `(sin, cos)` of [`BeamFan::delta`].
+    pub fn delta_sin_cos(&self, i: usize) -> (f64, f64) {
+        self.delta_sin_cos[i]
     }
 
     /// Beam index range `[lo, hi]` (within one sensor, one beam of margin
