@@ -74,6 +74,24 @@ pub struct ExploreConfig {
     /// clockwise error pass; with `true` (the default) the test uses |rotVel|,
     /// so the robot never drives while turning hard either way.
     pub heading_check_abs: bool,
+    /// The thesis keeps the last `forwBackVel` while it turns towards the
+    /// next waypoint, so the robot creeps (about 3 cm/s) during every turn;
+    /// with `true` it stops driving while it turns (grid mode sets this).
+    pub stop_while_turning: bool,
+    /// The thesis follows a path only up to its second-to-last roadmap node
+    /// (so a three-point path does not move the robot at all); with `true`
+    /// the robot drives on to the goal (grid mode sets this).
+    pub follow_to_goal: bool,
+    /// A rotation or drive that makes no progress for this long (seconds of
+    /// simulated time) is given up: the path counts as failed and the robot
+    /// scans again. Not in the thesis, where the loop would wait forever;
+    /// it never fires in a run without contacts.
+    pub stall_timeout: f64,
+    /// Grid mode plans only where the disc of this radius (metres) stays
+    /// clear of unknown cells, so the robot never drives or turns into an
+    /// obstacle it has not seen (default: the youBot's 0.353 m footprint
+    /// radius plus one 0.1 m cell for the map's quantisation).
+    pub unknown_clearance: f64,
     /// Draw one `plan_NNN.png` per plan into this directory.
     pub plot_dir: Option<std::path::PathBuf>,
     /// Print progress on stderr.
@@ -104,6 +122,10 @@ impl ExploreConfig {
             forward_gain: 0.6,
             waypoint_tolerance: 0.05,
             heading_check_abs: true,
+            stop_while_turning: false,
+            follow_to_goal: false,
+            stall_timeout: 20.0,
+            unknown_clearance: simx_scenes::RobotModel::YouBot.footprint_radius() + 0.1,
             plot_dir: None,
             progress: false,
             truth: None,
@@ -172,6 +194,8 @@ pub struct Exploration {
     pub path_length_m: f64,
     /// Contacts reported by the server.
     pub collisions: i32,
+    /// Moves given up after [`ExploreConfig::stall_timeout`] without progress.
+    pub stalls: u64,
     /// Pose after every step.
     pub trajectory: Vec<TrajectoryPoint>,
     /// Coverage over time, (sim time, coverage), when ground truth was given.
@@ -311,7 +335,9 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
     let mut target: Vec2 = [0.0, 0.0];
     let mut theta = 0.0;
     let mut pos: Vec2 = [0.0, 0.0];
-    let mut yaw: f64;
+    let mut yaw: f64 = 0.0;
+    // (sim time, position, yaw) when the robot last moved noticeably.
+    let mut progress: (f64, Vec2, f64) = (0.0, pos, 0.0);
     let mut blacklist: Vec<Vec2> = Vec::new();
 
     let mut out = Exploration {
@@ -324,6 +350,7 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
         plans: 0,
         path_length_m: 0.0,
         collisions: 0,
+        stalls: 0,
         trajectory: Vec::new(),
         coverage_curve: Vec::new(),
         world_digest: 0,
@@ -339,6 +366,9 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
         vrchk(rc, true, "simxGetObjectOrientation")?;
         Ok((p, e))
     };
+    // Nodes left unvisited at the end of a path: the thesis stops two short
+    // of its end (MATLAB: `path_stage <= path_stages - 2`, 1-based).
+    let skip_last = if cfg.follow_to_goal { 0 } else { 2 };
     let finished = 'run: loop {
         if simx.get_connection_id() == -1 {
             return Err(ClientError::Disconnected(
@@ -431,10 +461,10 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
 
         if stage == Stage::Pathfind {
             out.plans += 1;
-            let mut plan_map = map.inflated(cfg.plan_inflation);
-            if cfg.frontier == FrontierRule::Grid {
-                clear_around(&mut plan_map, &map, pos, cfg.plan_inflation);
-            }
+            let plan_map = match cfg.frontier {
+                FrontierRule::Thesis => map.inflated(cfg.plan_inflation),
+                FrontierRule::Grid => grid_plan_map(&map, cfg, pos),
+            };
             let prm = Prm::build(
                 &plan_map,
                 cfg.prm_nodes,
@@ -455,6 +485,10 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
             }
             match found {
                 Ok(Some(p)) => {
+                    if cfg.frontier == FrontierRule::Grid {
+                        // Once visited, a target is not chosen again.
+                        blacklist.push(target);
+                    }
                     path = p;
                     path_stage = 1;
                     scan_stage = 0;
@@ -476,7 +510,7 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
 
         if stage == Stage::PathCheck {
             // MATLAB: if path_stage <= path_stages - 2 (1-based), i.e. up to the second-to-last node.
-            if path_stage + 3 <= path.len() {
+            if path_stage + skip_last < path.len() {
                 let w = path[path_stage];
                 theta = (w[1] - pos[1]).atan2(w[0] - pos[0]) + std::f64::consts::FRAC_PI_2;
                 stage = Stage::Rotate;
@@ -490,6 +524,9 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
             pos = [p[0], p[1]];
             yaw = e[2];
             rot_vel = angdiff(theta, yaw);
+            if cfg.stop_while_turning {
+                forw_back_vel = 0.0;
+            }
             if angdiff(theta, yaw).abs() < cfg.heading_tolerance
                 && angdiff(prev_ori, yaw).abs() < cfg.settle_tolerance
             {
@@ -517,7 +554,7 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
             } else {
                 0.0
             };
-            if path_stage + 3 == path.len() {
+            if path_stage + skip_last + 1 == path.len() {
                 if forw_back_vel.abs() < 0.001 {
                     forw_back_vel = 0.0;
                     rot_vel = 0.0;
@@ -530,6 +567,34 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
             }
         }
 
+        // Stall guard: a move that makes no progress is given up (see ExploreConfig::stall_timeout).
+        let moving = matches!(stage, Stage::Rotate | Stage::Forward)
+            || (stage == Stage::Scan && matches!(scan_stage, 1 | 2));
+        let now = out.steps as f64 * dt;
+        if !moving
+            || pdist(pos, progress.1) > 0.01
+            || angdiff(yaw, progress.2).abs() > 1f64.to_radians()
+        {
+            progress = (now, pos, yaw);
+        } else if now - progress.0 > cfg.stall_timeout {
+            tracing::warn!(robot = %cfg.robot, ?stage, x = pos[0], y = pos[1], "no progress: giving the move up");
+            out.stalls += 1;
+            forw_back_vel = 0.0;
+            rot_vel = 0.0;
+            progress = (now, pos, yaw);
+            if stage == Stage::Scan {
+                stage = Stage::Target;
+                scan_stage = 3;
+                out.scans += 1;
+            } else {
+                finish += 1;
+                if cfg.frontier == FrontierRule::Grid {
+                    blacklist.push(target);
+                }
+                stage = Stage::Scan;
+                scan_stage = 0;
+            }
+        }
         h = youbot_drive(simx, h, forw_back_vel, left_right_vel, rot_vel)?;
         let rc = simx.synchronous_trigger();
         if simx.get_connection_id() == -1 {
@@ -600,6 +665,45 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
     Ok(out)
 }
 
+/// The grid mode's planning map: the thesis's inflated copy, minus the cells
+/// where the footprint would overlap unknown space, plus the known-free
+/// cells right around the robot (so that it can always leave where it is).
+fn grid_plan_map(map: &OccupancyGrid, cfg: &ExploreConfig, pos: Vec2) -> OccupancyGrid {
+    let mut plan = map.inflated(cfg.plan_inflation);
+    let spec = map.spec;
+    let n = (cfg.unknown_clearance * spec.resolution).ceil() as i64;
+    let lim = (cfg.unknown_clearance * spec.resolution).powi(2);
+    let disk: Vec<(i64, i64)> = (-n..=n)
+        .flat_map(|dy| (-n..=n).map(move |dx| (dx, dy)))
+        .filter(|(dx, dy)| ((dx * dx + dy * dy) as f64) <= lim)
+        .collect();
+    let (cols, rows) = (spec.cols as i64, spec.rows as i64);
+    let inside = |c: i64, r: i64| c >= 0 && r >= 0 && c < cols && r < rows;
+    for r in 0..rows {
+        for c in 0..cols {
+            if map.get(c as usize, r as usize) != Cell::Unknown {
+                continue;
+            }
+            // Only the rim of the unknown region can reach free space.
+            let rim = [(1, 0), (-1, 0), (0, 1), (0, -1)].iter().any(|(dc, dr)| {
+                inside(c + dc, r + dr)
+                    && map.get((c + dc) as usize, (r + dr) as usize) == Cell::Free
+            });
+            if !rim {
+                continue;
+            }
+            for (dc, dr) in &disk {
+                let (x, y) = (c + dc, r + dr);
+                if inside(x, y) && plan.get(x as usize, y as usize) == Cell::Free {
+                    plan.set_cell(x as usize, y as usize, Cell::Occupied);
+                }
+            }
+        }
+    }
+    clear_around(&mut plan, map, pos, cfg.plan_inflation);
+    plan
+}
+
 /// Cells within `radius` of the robot that the raw map knows to be free are
 /// made free in the plan map, so a robot that ended up inside the inflated
 /// band can still plan its way out (grid mode only).
@@ -625,22 +729,27 @@ fn clear_around(plan: &mut OccupancyGrid, raw: &OccupancyGrid, pos: Vec2, radius
     }
 }
 
-/// Grid mode: breadth-first over cells free in the plan-inflated map, from
-/// the robot, to the first cell within 0.5 m of a frontier cluster that is
-/// not near an earlier failed target.
+/// Grid mode: breadth-first over cells free in the planning map, from the
+/// robot, to the first cell within 0.8 m of a frontier cluster that is not
+/// near an earlier failed target.
 fn grid_target(
     map: &OccupancyGrid,
-    _target_map: &OccupancyGrid,
+    target_map: &OccupancyGrid,
     cfg: &ExploreConfig,
     pos: Vec2,
     blacklist: &[Vec2],
 ) -> Option<Vec2> {
     let spec = map.spec;
-    let clusters = grid_frontiers(map, 3);
+    // Frontiers of the target-inflated copy, as the thesis takes its
+    // candidates: the unknown inside and behind obstacles is walled off by
+    // the inflated faces, so it never counts as a frontier.
+    let clusters = grid_frontiers(target_map, 3);
     if clusters.is_empty() {
         return None;
     }
-    let reach_cells = (0.5 * spec.resolution).round() as i64;
+    // Targets sit in safe space (clear of unknown by the footprint radius)
+    // within this distance of a frontier cell.
+    let reach_cells = (0.8 * spec.resolution).round() as i64;
     let mut near = vec![false; spec.len()];
     for cluster in &clusters {
         for &(c, r) in cluster {
@@ -657,8 +766,7 @@ fn grid_target(
             }
         }
     }
-    let mut plan = map.inflated(cfg.plan_inflation);
-    clear_around(&mut plan, map, pos, cfg.plan_inflation);
+    let plan = grid_plan_map(map, cfg, pos);
     let (c0, r0) = spec.cell_of(pos)?;
     let mut seen = vec![false; spec.len()];
     let mut queue = std::collections::VecDeque::from([(c0, r0)]);

@@ -84,9 +84,11 @@ impl OccupancyGrid {
     /// `poly` (closed automatically), by a scanline fill over cell-centre rows.
     /// Same rule as MATLAB's `inpolygon` (edges count as inside) applied at cell centres.
     pub fn fill_polygon_free(&mut self, poly: &[Vec2]) {
-        for (c, r) in polygon_cells(&self.spec, poly) {
-            self.set_cell(c, r, Cell::Free);
-        }
+        let spec = self.spec;
+        polygon_spans(&spec, poly, |row, cols| {
+            let start = spec.index(0, row);
+            self.cells[start + cols.start..start + cols.end].fill(Cell::Free);
+        });
     }
 
     /// `inflate(map, radius)`: a copy with occupied cells dilated by the
@@ -153,8 +155,21 @@ impl OccupancyGrid {
 /// span, not with rows × edges.
 pub fn polygon_cells(spec: &GridSpec, poly: &[Vec2]) -> Vec<(usize, usize)> {
     let mut out = Vec::new();
+    polygon_spans(spec, poly, |row, cols| {
+        out.extend(cols.map(|c| (c, row)));
+    });
+    out
+}
+
+/// [`polygon_cells`] as runs: `visit(row, cols)` for each run of columns
+/// of one row (runs may overlap).
+pub fn polygon_spans(
+    spec: &GridSpec,
+    poly: &[Vec2],
+    mut visit: impl FnMut(usize, std::ops::Range<usize>),
+) {
     if poly.len() < 3 {
-        return out;
+        return;
     }
     let n = poly.len();
     let res = spec.resolution;
@@ -186,8 +201,8 @@ pub fn polygon_cells(spec: &GridSpec, poly: &[Vec2]) -> Vec<(usize, usize)> {
     let mut emit = |row: i64, xa: f64, xb: f64| {
         let c0 = ((xa - spec.origin[0]) * res - 0.5).ceil().max(0.0) as i64;
         let c1 = (((xb - spec.origin[0]) * res - 0.5).floor() as i64).min(spec.cols as i64 - 1);
-        for col in c0..=c1 {
-            out.push((col as usize, row as usize));
+        if c0 <= c1 {
+            visit(row as usize, c0 as usize..c1 as usize + 1);
         }
     };
     let mut rest = &crossings[..];
@@ -201,7 +216,6 @@ pub fn polygon_cells(spec: &GridSpec, poly: &[Vec2]) -> Vec<(usize, usize)> {
     for (row, xa, xb) in on_line {
         emit(row, xa, xb);
     }
-    out
 }
 
 #[cfg(test)]

@@ -146,6 +146,9 @@ fn run() -> anyhow::Result<i32> {
         .map(|(k, robot)| {
             let mut cfg = ExploreConfig::thesis(robot, a.seed.wrapping_add(k as u64));
             cfg.frontier = a.frontier;
+            // The grid mode is the fixed loop: no creeping while turning.
+            cfg.stop_while_turning = a.frontier == FrontierRule::Grid;
+            cfg.follow_to_goal = a.frontier == FrontierRule::Grid;
             cfg.max_sim_time = a.max_sim_time;
             cfg.grid = spec;
             cfg.progress = k == 0;
@@ -220,7 +223,7 @@ fn run() -> anyhow::Result<i32> {
             json!({
                 "robot": name, "finished_reason": r.finished.as_str(), "coverage": own,
                 "sim_time_s": r.sim_time_s, "steps": r.steps, "scans": r.scans, "plans": r.plans,
-                "path_length_m": r.path_length_m, "collisions": r.collisions,
+                "path_length_m": r.path_length_m, "collisions": r.collisions, "stalls": r.stalls,
                 "map_digest": format!("{:016x}", r.map.digest()),
             })
         })
@@ -241,6 +244,7 @@ fn run() -> anyhow::Result<i32> {
         "plans": results.iter().map(|r| r.plans).sum::<u64>(),
         "path_length_m": results.iter().map(|r| r.path_length_m).sum::<f64>(),
         "collisions": results.iter().map(|r| r.collisions).sum::<i32>(),
+        "stalls": results.iter().map(|r| r.stalls).sum::<u64>(),
         "t90_s": time_to(curve, 0.9),
         "t99_s": time_to(curve, 0.99),
         "map_digest": format!("{:016x}", merged.digest()),
