@@ -82,6 +82,14 @@ pub struct ExploreConfig {
     /// (so a three-point path does not move the robot at all); with `true`
     /// the robot drives on to the goal (grid mode sets this).
     pub follow_to_goal: bool,
+    /// Keep clear of the other youBots of the scene (found by their V-REP
+    /// names `youBot`, `youBot#0`, …): their positions are streamed; the
+    /// robot does not drive towards one closer than
+    /// [`ExploreConfig::peer_distance`]; laser hits on them are not mapped;
+    /// plans go around them. Not in the thesis, which drove one robot.
+    pub avoid_peers: bool,
+    /// Centre-to-centre distance below which the robot does not drive towards a peer, metres.
+    pub peer_distance: f64,
     /// A rotation or drive that makes no progress for this long (seconds of
     /// simulated time) is given up: the path counts as failed and the robot
     /// scans again. Not in the thesis, where the loop would wait forever;
@@ -124,6 +132,8 @@ impl ExploreConfig {
             heading_check_abs: true,
             stop_while_turning: false,
             follow_to_goal: false,
+            avoid_peers: true,
+            peer_distance: 1.1,
             stall_timeout: 20.0,
             unknown_clearance: simx_scenes::RobotModel::YouBot.footprint_radius() + 0.1,
             plot_dir: None,
@@ -317,6 +327,11 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
     )?;
     let mut h: YoubotHandles = youbot_init(simx, &suffix)?;
     h = youbot_hokuyo_init(simx, h)?;
+    let peers = if cfg.avoid_peers {
+        find_peers(simx, &cfg.robot)?
+    } else {
+        Vec::new()
+    };
     vrchk(simx.synchronous(true), false, "simxSynchronous")?;
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
     let mut map = OccupancyGrid::new(cfg.grid);
@@ -391,8 +406,13 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
             poly.extend(pts.iter().map(|q| [q[0], q[1]]));
             poly.push(pos);
             map.fill_polygon_free(&poly);
+            let peer_pos = peer_positions(simx, &peers);
             for (q, hit) in pts.iter().zip(&contacts) {
-                if *hit {
+                // A hit on a teammate is not a wall.
+                let on_peer = peer_pos
+                    .iter()
+                    .any(|p| pdist(*p, [q[0], q[1]]) < PEER_RADIUS);
+                if *hit && !on_peer {
                     map.set([q[0], q[1]], Cell::Occupied);
                 }
             }
@@ -461,10 +481,15 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
 
         if stage == Stage::Pathfind {
             out.plans += 1;
-            let plan_map = match cfg.frontier {
+            let mut plan_map = match cfg.frontier {
                 FrontierRule::Thesis => map.inflated(cfg.plan_inflation),
                 FrontierRule::Grid => grid_plan_map(&map, cfg, pos),
             };
+            for p in peer_positions(simx, &peers) {
+                // Never over the robot's own position, or every plan would fail at the start.
+                let radius = (PEER_RADIUS + cfg.plan_inflation).min(pdist(p, pos) - 0.15);
+                block_disc(&mut plan_map, p, radius);
+            }
             let prm = Prm::build(
                 &plan_map,
                 cfg.prm_nodes,
@@ -554,6 +579,16 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
             } else {
                 0.0
             };
+            let heading = [w[0] - pos[0], w[1] - pos[1]];
+            let blocked = peer_positions(simx, &peers).iter().any(|p| {
+                let to = [p[0] - pos[0], p[1] - pos[1]];
+                let along = to[0] * heading[0] + to[1] * heading[1];
+                pdist(*p, pos) < cfg.peer_distance && along > 0.0
+            });
+            if blocked {
+                // Wait for the teammate to move (the stall guard replans if it does not).
+                forw_back_vel = 0.0;
+            }
             if path_stage + skip_last + 1 == path.len() {
                 if forw_back_vel.abs() < 0.001 {
                     forw_back_vel = 0.0;
@@ -663,6 +698,77 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
             .push((out.sim_time_s, coverage(&out.map, reach)));
     }
     Ok(out)
+}
+
+/// Radius around a teammate's centre treated as the teammate, metres
+/// (the youBot's footprint radius of 0.353 m plus a margin).
+const PEER_RADIUS: f64 = 0.45;
+
+/// Handles of the `youBot_center` of every other youBot in the scene,
+/// found by V-REP's copy names (`youBot`, `youBot#0`, `youBot#1`, … up to
+/// the first missing copy), with their positions streaming.
+fn find_peers(simx: &mut Simx, me: &str) -> Result<Vec<i32>> {
+    let mut peers = Vec::new();
+    for k in -1i32.. {
+        let suffix = if k < 0 {
+            String::new()
+        } else {
+            format!("#{k}")
+        };
+        let name = format!("youBot{suffix}");
+        let (rc, _) = simx.get_object_handle(&name, OpMode::OneshotWait);
+        if !rc.is_ok() {
+            if k < 0 {
+                continue; // the original may be absent while copies exist
+            }
+            break;
+        }
+        if name == me {
+            continue;
+        }
+        let (rc, center) =
+            simx.get_object_handle(&format!("youBot_center{suffix}"), OpMode::OneshotWait);
+        vrchk(rc, false, "simxGetObjectHandle(youBot_center)")?;
+        vrchk(
+            simx.get_object_position(center, -1, OpMode::Streaming).0,
+            true,
+            "simxGetObjectPosition(peer)",
+        )?;
+        peers.push(center);
+    }
+    Ok(peers)
+}
+
+/// Latest streamed (x, y) of each peer.
+fn peer_positions(simx: &mut Simx, peers: &[i32]) -> Vec<Vec2> {
+    peers
+        .iter()
+        .filter_map(|&h| match simx.get_object_position(h, -1, OpMode::Buffer) {
+            (rc, p) if rc.is_ok() => Some([p[0], p[1]]),
+            _ => None,
+        })
+        .collect()
+}
+
+/// Mark every free cell within `radius` of `center` occupied.
+fn block_disc(map: &mut OccupancyGrid, center: Vec2, radius: f64) {
+    let spec = map.spec;
+    let n = (radius * spec.resolution).ceil() as i64 + 1;
+    let Some((c0, r0)) = spec.cell_of(center) else {
+        return;
+    };
+    for dr in -n..=n {
+        for dc in -n..=n {
+            let (c, r) = (c0 as i64 + dc, r0 as i64 + dr);
+            if c < 0 || r < 0 || c as usize >= spec.cols || r as usize >= spec.rows {
+                continue;
+            }
+            let (c, r) = (c as usize, r as usize);
+            if pdist(spec.cell_center(c, r), center) <= radius && map.get(c, r) == Cell::Free {
+                map.set_cell(c, r, Cell::Occupied);
+            }
+        }
+    }
 }
 
 /// The grid mode's planning map: the thesis's inflated copy, minus the cells

@@ -40,6 +40,7 @@ impl ServerConfig {
                 sync_rule: crate::sim::SyncRule::All,
                 client_timeout: Duration::from_secs(10),
                 autostart: false,
+                sync_clients: 0,
                 record: None,
             },
             max_clients: 1024,

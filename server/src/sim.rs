@@ -63,6 +63,11 @@ pub struct SimConfig {
     pub client_timeout: Duration,
     /// Start with the simulation running (as if a client had called start).
     pub autostart: bool,
+    /// The first step after a start waits until this many clients are
+    /// synchronous, so that lockstep runs of several clients begin at the
+    /// same step however late each one connects (0 or 1: no wait). Once the
+    /// run has stepped, the barrier is over whoever is present.
+    pub sync_clients: usize,
     /// Record applied commands to this file.
     pub record: Option<std::path::PathBuf>,
 }
@@ -128,6 +133,8 @@ struct Sim {
     state: RunState,
     /// Incremented on every reset, so stream freshness survives step counts going back to 0.
     epoch: u64,
+    /// Whether the run has stepped since the last start (see `SimConfig::sync_clients`).
+    started_stepping: bool,
     clients: BTreeMap<u32, ClientState>,
     claims: BTreeMap<usize, u32>,
     digest: Option<u64>,
@@ -153,6 +160,7 @@ pub async fn run_sim(config: SimConfig, mut rx: UnboundedReceiver<SimMsg>) -> Re
         },
         world,
         epoch: 0,
+        started_stepping: false,
         clients: BTreeMap::new(),
         claims: BTreeMap::new(),
         digest: None,
@@ -531,6 +539,7 @@ impl Sim {
             }
             Call::StopSimulation => {
                 self.state = RunState::Stopped;
+                self.started_stepping = false;
                 self.epoch += 1;
                 self.fail_pending("the simulation was stopped");
                 return self.apply(client, WorldCommand::Reset);
@@ -651,10 +660,12 @@ impl Sim {
             self.drop_stalled();
             let sync: Vec<&ClientState> = self.clients.values().filter(|c| c.synchronous).collect();
             let waiting = sync.iter().filter(|c| c.pending.is_some()).count();
-            let ready = match self.config.sync_rule {
-                SyncRule::All => !sync.is_empty() && waiting == sync.len(),
-                SyncRule::Any => waiting > 0,
-            };
+            let quorum = self.started_stepping || sync.len() >= self.config.sync_clients;
+            let ready = quorum
+                && match self.config.sync_rule {
+                    SyncRule::All => !sync.is_empty() && waiting == sync.len(),
+                    SyncRule::Any => waiting > 0,
+                };
             if ready {
                 self.step();
                 self.answer_pending(|_| {});
@@ -702,6 +713,7 @@ impl Sim {
     }
 
     fn step(&mut self) {
+        self.started_stepping = true;
         self.world.step();
         let digest = self.world.digest();
         self.digest = Some(digest);

@@ -130,6 +130,8 @@ fn run() -> anyhow::Result<i32> {
             let mut config = ServerConfig::new(scene.clone());
             config.sim.pacing = Pacing::Sync;
             config.sim.client_timeout = Duration::from_secs(60);
+            // All explorers start at step 0 together, whatever the thread timing.
+            config.sim.sync_clients = robots.len();
             let server = EmbeddedServer::start(config)?;
             let addr = server.addr().to_string();
             _server = server;

@@ -8,8 +8,10 @@ use anyhow::{bail, Context};
 use simx_server::record::{replay, ReplayOutcome};
 use simx_server::{Pacing, ServerConfig, SyncRule};
 
-const USAGE: &str = "usage: simx-server [--scene NAME|FILE] [--port P] [--bind ADDR] [--mode realtime|fast|sync]
-                   [--sync all|any] [--seed N] [--client-timeout SECONDS] [--autostart] [--record FILE]
+const USAGE: &str =
+    "usage: simx-server [--scene NAME|FILE] [--port P] [--bind ADDR] [--mode realtime|fast|sync]
+                   [--sync all|any] [--sync-clients N] [--seed N] [--client-timeout SECONDS]
+                   [--autostart] [--record FILE]
        simx-server --replay FILE";
 
 fn main() -> anyhow::Result<()> {
@@ -27,6 +29,7 @@ fn main() -> anyhow::Result<()> {
     let mut seed: Option<u64> = None;
     let mut timeout = 10.0f64;
     let mut autostart = false;
+    let mut sync_clients = 0usize;
     let mut record: Option<PathBuf> = None;
     let mut replay_file: Option<PathBuf> = None;
     let mut args = std::env::args().skip(1);
@@ -66,6 +69,11 @@ fn main() -> anyhow::Result<()> {
                 }
             }
             "--autostart" => autostart = true,
+            "--sync-clients" => {
+                sync_clients = value()?
+                    .parse()
+                    .context("--sync-clients takes a whole number")?
+            }
             "--record" => record = Some(value()?.into()),
             "--replay" => replay_file = Some(value()?.into()),
             "-h" | "--help" => {
@@ -102,6 +110,7 @@ fn main() -> anyhow::Result<()> {
     config.sim.seed = seed.unwrap_or(scene.seed);
     config.sim.client_timeout = Duration::from_secs_f64(timeout);
     config.sim.autostart = autostart;
+    config.sim.sync_clients = sync_clients;
     config.sim.record = record;
     let rt = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
