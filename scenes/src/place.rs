@@ -18,7 +18,10 @@ impl Scene {
     /// skipping names in use). Their positions are points of a 0.81 m lattice
     /// over the bounds whose footprint disc keeps 5 cm from every obstacle and
     /// robot, taken in an order shuffled by `seed`; their yaws are seeded too.
-    /// The same scene, `total` and `seed` always give the same robots.
+    /// The same scene, `total` and `seed` always give the same robots. The
+    /// added robots are appended to [`Scene::source`] too, so a record of
+    /// the result replays; asking for fewer robots than the scene has drops
+    /// the last ones from `robots` only (such a scene does not replay).
     pub fn with_robots(&self, total: usize, seed: u64) -> Result<Scene, SceneError> {
         let mut scene = self.clone();
         if total <= scene.robots.len() {
@@ -68,6 +71,11 @@ impl Scene {
             };
             let yaw = (rng.next() >> 11) as f64 / (1u64 << 53) as f64 * std::f64::consts::TAU
                 - std::f64::consts::PI;
+            // Keep the TOML source in step, so that records of this scene replay.
+            scene.source.push_str(&format!(
+                "\n[[robot]]\nmodel = \"youbot\"\nname = \"{name}\"\npose = [{:?}, {:?}, {:?}]\n",
+                p[0], p[1], yaw
+            ));
             scene.robots.push(RobotSpec {
                 model,
                 name,
@@ -117,6 +125,11 @@ mod tests {
         assert_eq!(a.robots.len(), 60);
         assert_eq!(a.robots[0], base.robots[0]);
         assert_eq!(a.robots[1].name, "youBot#0");
+        let reparsed = crate::parse_scene(&a.source, "placed.toml").unwrap();
+        assert_eq!(
+            reparsed.robots, a.robots,
+            "the source describes the placed robots"
+        );
         for (i, r) in a.robots.iter().enumerate() {
             let p = [r.start.x, r.start.y];
             let radius = r.model.footprint_radius();

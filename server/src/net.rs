@@ -7,7 +7,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use simx_protocol::{frame_len, ClientFrame, ServerFrame, PROTOCOL_NAME, PROTOCOL_VERSION};
-use tokio::io::{AsyncReadExt, AsyncWriteExt, BufReader};
+use tokio::io::AsyncWriteExt;
 use tokio::net::{TcpListener, TcpStream};
 use tokio::sync::mpsc::UnboundedSender;
 use tokio::sync::{oneshot, watch, Semaphore};
@@ -133,23 +133,63 @@ struct Connection {
     handshake_timeout: Duration,
 }
 
-async fn read_frame(
-    rd: &mut BufReader<tokio::net::tcp::OwnedReadHalf>,
-) -> Result<Option<ClientFrame>> {
-    let mut header = [0u8; 4];
-    match rd.read_exact(&mut header).await {
-        Ok(_) => {}
-        Err(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => return Ok(None),
-        Err(e) => return Err(e.into()),
+/// Reads client frames off one connection into a buffer of its own, so the
+/// connection can tell whether the next request has already arrived.
+struct FrameReader {
+    rd: tokio::net::tcp::OwnedReadHalf,
+    buf: Vec<u8>,
+    chunk: Box<[u8]>,
+}
+
+impl FrameReader {
+    fn new(rd: tokio::net::tcp::OwnedReadHalf) -> FrameReader {
+        FrameReader {
+            rd,
+            buf: Vec::with_capacity(64 * 1024),
+            chunk: vec![0; 64 * 1024].into_boxed_slice(),
+        }
     }
-    let len = frame_len(header).map_err(|e| Error::Protocol(e.to_string()))?;
-    let mut body = vec![0u8; len];
-    rd.read_exact(&mut body)
-        .await
-        .map_err(|_| Error::Protocol("connection closed in the middle of a frame".into()))?;
-    simx_protocol::decode_body(&body)
-        .map(Some)
-        .map_err(|e| Error::Protocol(e.to_string()))
+
+    /// True if a whole frame is already buffered.
+    fn frame_buffered(&self) -> bool {
+        complete_frame_buffered(&self.buf)
+    }
+
+    /// The next frame; `None` on a clean end of stream between frames.
+    ///
+    /// The length is checked against the limit before the body is read,
+    /// and the buffer only ever holds bytes that arrived.
+    async fn next(&mut self) -> Result<Option<ClientFrame>> {
+        loop {
+            match simx_protocol::try_decode::<ClientFrame>(&self.buf) {
+                Ok(Some((frame, used))) => {
+                    self.buf.drain(..used);
+                    return Ok(Some(frame));
+                }
+                Ok(None) => {}
+                Err(e) => return Err(Error::Protocol(e.to_string())),
+            }
+            let n = match self.rd.try_read(&mut self.chunk) {
+                Ok(n) => n,
+                Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
+                    self.rd.readable().await?;
+                    continue;
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                Err(e) => return Err(e.into()),
+            };
+            if n == 0 {
+                return if self.buf.is_empty() {
+                    Ok(None)
+                } else {
+                    Err(Error::Protocol(
+                        "connection closed in the middle of a frame".into(),
+                    ))
+                };
+            }
+            self.buf.extend_from_slice(&self.chunk[..n]);
+        }
+    }
 }
 
 async fn write_frame(wr: &mut tokio::net::tcp::OwnedWriteHalf, frame: &ServerFrame) -> Result<()> {
@@ -173,8 +213,8 @@ impl Connection {
     async fn serve(mut self, stream: TcpStream) -> Result<()> {
         stream.set_nodelay(true)?;
         let (rd, mut wr) = stream.into_split();
-        let mut rd = BufReader::with_capacity(64 * 1024, rd);
-        let hello = match tokio::time::timeout(self.handshake_timeout, read_frame(&mut rd)).await {
+        let mut rd = FrameReader::new(rd);
+        let hello = match tokio::time::timeout(self.handshake_timeout, rd.next()).await {
             Err(_) => {
                 let reason = "no handshake within the time-out".to_string();
                 let _ = write_frame(
@@ -263,7 +303,7 @@ impl Connection {
 
     async fn serve_requests(
         &mut self,
-        rd: &mut BufReader<tokio::net::tcp::OwnedReadHalf>,
+        rd: &mut FrameReader,
         wr: &mut tokio::net::tcp::OwnedWriteHalf,
         kill: &mut watch::Receiver<bool>,
     ) -> Result<()> {
@@ -271,7 +311,7 @@ impl Connection {
         let mut out = Vec::with_capacity(64 * 1024);
         loop {
             let frame = tokio::select! {
-                f = read_frame(rd) => f,
+                f = rd.next() => f,
                 _ = kill.changed() => {
                     let reason = "dropped by the server: no trigger within the client time-out".into();
                     let _ = write_frame(wr, &ServerFrame::Fatal { reason }).await;
@@ -330,7 +370,7 @@ impl Connection {
                 .map_err(|e| Error::Protocol(e.to_string()))?;
             // When the client's next request is already here (a non-waiting
             // call followed by a trigger, say), answer both with one write.
-            if end || !complete_frame_buffered(rd.buffer()) {
+            if end || !rd.frame_buffered() {
                 wr.write_all(&out).await?;
                 out.clear();
             }

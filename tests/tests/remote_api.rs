@@ -277,3 +277,43 @@ fn blocking_call_times_out_cleanly_on_a_stalled_server() {
     let err = Simx::start(&addr.to_string(), false, Duration::from_millis(200), "t").unwrap_err();
     assert!(err.to_string().contains("cannot connect"), "{err}");
 }
+
+#[test]
+fn real_time_streams_refresh_buffer_reads_without_blocking_calls() {
+    // A V-REP real-time loop: start streaming once, then only buffer reads.
+    // The client's communication cycle keeps fetching fresh values, as
+    // V-REP's communication thread does.
+    let server = simx_tests::spawn_with("empty_room", |c| {
+        c.sim.pacing = simx_server::Pacing::RealTime;
+        c.sim.autostart = true;
+    });
+    let mut c = connect(&server, "t");
+    let (_, center) = c.get_object_handle("youBot_center", OpMode::OneshotWait);
+    let (_, fl) = c.get_object_handle("rollingJoint_fl", OpMode::OneshotWait);
+    c.get_object_position(center, -1, OpMode::Streaming);
+    c.get_joint_position(fl, OpMode::Streaming);
+    // A oneshot command, with no blocking call after it, still reaches the server.
+    assert_eq!(
+        c.set_joint_target_velocity(fl, 2.0, OpMode::Oneshot),
+        ReturnCode::NOVALUE
+    );
+    let deadline = std::time::Instant::now() + Duration::from_secs(10);
+    let mut first = None;
+    loop {
+        let (rc, angle) = c.get_joint_position(fl, OpMode::Buffer);
+        if rc == ReturnCode::OK {
+            let t = c.get_last_cmd_time();
+            let (t0, a0) = *first.get_or_insert((t, angle));
+            // Ten steps (0.5 s) of sim time later, the wheel has turned.
+            if t >= t0 + 500 {
+                assert!((angle - a0).abs() > 0.1, "wheel at {angle} after {a0}");
+                break;
+            }
+        }
+        assert!(
+            std::time::Instant::now() < deadline,
+            "buffer reads never saw the simulation advance"
+        );
+        std::thread::yield_now();
+    }
+}

@@ -7,6 +7,7 @@
 //! simx-bench scan     [--obstacles N] [--scans K] [--seed S]
 //! simx-bench lockstep [--scene NAME|FILE] [--clients N] [--steps K] [--seed S] [--spin-us U]
 //! simx-bench churn    [--connections N]
+//! simx-bench replay   [--scene NAME|FILE] [--steps K]
 //! ```
 
 use std::sync::{Arc, Barrier};
@@ -27,7 +28,8 @@ const USAGE: &str =
     "usage: simx-bench world    [--scene NAME|FILE] [--robots N] [--steps K] [--seed S]
        simx-bench scan     [--obstacles N] [--scans K] [--seed S]
        simx-bench lockstep [--scene NAME|FILE] [--clients N] [--steps K] [--seed S] [--spin-us U]
-       simx-bench churn    [--connections N]";
+       simx-bench churn    [--connections N]
+       simx-bench replay   [--scene NAME|FILE] [--steps K]";
 
 struct Args {
     scene: String,
@@ -93,6 +95,7 @@ fn run() -> anyhow::Result<()> {
         "scan" => scan_bench(&a)?,
         "lockstep" => lockstep_bench(&a)?,
         "churn" => churn_bench(&a)?,
+        "replay" => replay_bench(&a)?,
         "-h" | "--help" => {
             println!("{USAGE}");
             return Ok(());
@@ -375,6 +378,47 @@ fn lockstep_client(
     }
     simx.finish();
     Ok(previous.unwrap_or(0))
+}
+
+/// Record a lockstep run of `--steps` steps (one client driving and
+/// scanning), then replay the record headless, checking every digest.
+fn replay_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
+    let steps = if a.steps == 0 { 10_000 } else { a.steps };
+    let scene = Arc::new(simx_scenes::load(&a.scene)?);
+    let dir = std::env::temp_dir().join(format!("simx-bench-replay-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let file = dir.join("run.simxrec");
+    let mut config = ServerConfig::new(scene.clone());
+    config.sim.pacing = Pacing::Sync;
+    config.sim.record = Some(file.clone());
+    let server = EmbeddedServer::start(config)?;
+    let addr = server.addr().to_string();
+    let ready = Barrier::new(1);
+    let t0 = Instant::now();
+    lockstep_client(&addr, "", steps, a.seed, None, &ready)?;
+    let record_s = t0.elapsed().as_secs_f64();
+    server.stop()?;
+    let bytes = std::fs::metadata(&file)?.len();
+    let t1 = Instant::now();
+    let outcome = simx_server::record::replay(&file)?;
+    let replay_s = t1.elapsed().as_secs_f64();
+    std::fs::remove_dir_all(&dir)?;
+    let simx_server::record::ReplayOutcome::Ok { steps: replayed } = outcome else {
+        bail!("the replay diverged: {outcome:?}");
+    };
+    eprintln!(
+        "replay {}: recorded {steps} steps in {record_s:.3} s ({} KiB), replayed {replayed} steps with every digest checked in {replay_s:.3} s",
+        scene.name,
+        bytes / 1024
+    );
+    Ok(json!({
+        "bench": "replay",
+        "scene": scene.name,
+        "steps": replayed,
+        "record_bytes": bytes,
+        "replay_s": replay_s,
+        "replay_steps_per_s": replayed as f64 / replay_s,
+    }))
 }
 
 /// Connect and disconnect `--connections` times, printing the server

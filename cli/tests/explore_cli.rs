@@ -1,0 +1,124 @@
+//! `simx-explore` as users run it: the real binary, its embedded server on a
+//! loopback port, its `--json` line and its exit codes.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn out_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("simx-explore-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn explore(name: &str, args: &[&str]) -> (Output, PathBuf) {
+    let dir = out_dir(name);
+    let out = Command::new(env!("CARGO_BIN_EXE_simx-explore"))
+        .args(args)
+        .arg("--out")
+        .arg(&dir)
+        .output()
+        .expect("simx-explore runs");
+    (out, dir)
+}
+
+/// Run with `--json`, expect exit 0, return the summary (last stdout line).
+fn summary(name: &str, args: &[&str]) -> Value {
+    let mut all = args.to_vec();
+    all.push("--json");
+    let (out, dir) = explore(name, &all);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "simx-explore {args:?} failed: {}\n{stdout}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let last = stdout.lines().last().expect("a JSON line");
+    let v: Value = serde_json::from_str(last).expect("the last line is JSON");
+    for file in [
+        "map.png",
+        "map.pgm",
+        "map.yaml",
+        "trajectory.csv",
+        "summary.json",
+    ] {
+        assert!(dir.join(file).is_file(), "{file} written");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    v
+}
+
+#[test]
+fn same_seed_same_map_and_path_other_seed_other_map() {
+    let a = summary("seed3a", &["--seed", "3"]);
+    let b = summary("seed3b", &["--seed", "3"]);
+    let c = summary("seed4", &["--seed", "4"]);
+    assert_eq!(a["map_digest"], b["map_digest"]);
+    assert_eq!(a["path_length_m"], b["path_length_m"]);
+    assert_eq!(a["world_digest"], b["world_digest"]);
+    assert_ne!(a["map_digest"], c["map_digest"]);
+    for key in [
+        "scene",
+        "seed",
+        "finished_reason",
+        "coverage",
+        "map_error",
+        "sim_time_s",
+        "wall_time_s",
+        "steps",
+        "scans",
+        "plans",
+        "path_length_m",
+        "collisions",
+        "t90_s",
+        "t99_s",
+        "map_digest",
+    ] {
+        assert!(a.get(key).is_some(), "summary has {key}");
+    }
+    assert_eq!(a["collisions"], 0);
+}
+
+#[test]
+fn three_explorers_share_one_world_deterministically() {
+    let args = ["--scene", "multi_robot", "--robots", "3"];
+    let a = summary("multi_a", &args);
+    let b = summary("multi_b", &args);
+    assert_eq!(a["map_digest"], b["map_digest"]);
+    assert_eq!(a["collisions"], 0);
+    let coverage = a["coverage"].as_f64().unwrap();
+    assert!(coverage >= 0.95, "merged coverage {coverage}");
+    let robots = a["robots"].as_array().unwrap();
+    assert_eq!(robots.len(), 3);
+    // Each robot mapped part of the world; together they mapped more than any alone.
+    for r in robots {
+        let own = r["coverage"].as_f64().unwrap();
+        assert!(own > 0.1 && own < coverage, "{r}");
+    }
+}
+
+#[test]
+fn grid_frontier_explores_the_maze_without_contact() {
+    let v = summary("maze_grid", &["--scene", "maze", "--frontier", "grid"]);
+    assert_eq!(v["collisions"], 0);
+    let coverage = v["coverage"].as_f64().unwrap();
+    assert!(coverage >= 0.97, "coverage {coverage}");
+}
+
+#[test]
+fn clear_failures_and_exit_codes() {
+    let (out, _) = explore("unknown_robot", &["--robot", "youBot#7"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("youBot#7"), "{err}");
+
+    let (out, dir) = explore("short", &["--max-sim-time", "5"]);
+    assert_eq!(out.status.code(), Some(3));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--max-sim-time"));
+    let _ = std::fs::remove_dir_all(&dir);
+
+    let (out, _) = explore("lost", &["--connect", "127.0.0.1:1"]);
+    assert!(!out.status.success());
+    assert!(!String::from_utf8_lossy(&out.stderr).is_empty());
+}
