@@ -66,6 +66,8 @@ pub struct Simx {
     wait_estimate: Duration,
     /// Start of the latest send, for the communication cycle.
     last_send: Instant,
+    /// Latest look at the socket for replies that arrived unasked.
+    last_poll: Instant,
     /// Communication cycle (V-REP's `commThreadCycleInMs`).
     cycle: Duration,
     /// Whether any stream was ever asked for (then empty messages fetch fresh values).
@@ -147,6 +149,7 @@ impl Simx {
             },
             wait_estimate: Duration::ZERO,
             last_send: Instant::now(),
+            last_poll: Instant::now(),
             cycle: DEFAULT_CYCLE,
             streaming: false,
             chunk: vec![0; READ_CHUNK].into_boxed_slice(),
@@ -421,6 +424,13 @@ impl Simx {
         if self.stream.is_none() || self.lost.is_some() {
             return Ok(());
         }
+        // Like the communication thread, look at the socket once per cycle:
+        // a control loop's buffer reads between two blocking calls then cost
+        // no system calls.
+        if self.last_poll.elapsed() < self.cycle {
+            return Ok(());
+        }
+        self.last_poll = Instant::now();
         while let Some(frame) = self.read_server_frame(None).inspect_err(|e| {
             self.mark_lost(e.to_string());
         })? {
@@ -457,6 +467,7 @@ impl Simx {
                 ));
             }
             if got == Some(seq) {
+                self.last_poll = Instant::now();
                 self.wait_estimate = (self.wait_estimate * 3 + sent_at.elapsed()) / 4;
                 return Ok(true);
             }

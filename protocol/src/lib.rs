@@ -14,6 +14,7 @@
 pub mod codec;
 pub mod error;
 pub mod message;
+pub mod packed;
 pub mod types;
 
 pub use codec::{

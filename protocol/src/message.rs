@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 /// Protocol name sent in the handshake.
 pub const PROTOCOL_NAME: &str = "simx";
 /// Protocol version; a server refuses any other.
-pub const PROTOCOL_VERSION: u32 = 1;
+pub const PROTOCOL_VERSION: u32 = 2;
 
 /// Every frame a client sends.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -309,6 +309,7 @@ pub enum Value {
         /// Detection state.
         detection: bool,
         /// Auxiliary packets: the 15 default values, then width, height and (x, y, z, d) per point.
+        #[serde(with = "crate::packed::vec_of_vec")]
         packets: Vec<Vec<f32>>,
     },
     /// A typed Hokuyo scan.
@@ -330,8 +331,10 @@ pub struct HokuyoScan {
     /// Sensor origin in the world, metres.
     pub origin: [f64; 2],
     /// Distance per beam from the sensor origin, metres (the range where nothing was hit).
+    #[serde(with = "crate::packed::vec")]
     pub ranges: Vec<f64>,
     /// Beam end points in the world frame, metres.
+    #[serde(with = "crate::packed::vec")]
     pub points: Vec<[f64; 2]>,
     /// Maximum range, metres.
     pub range_max: f64,
