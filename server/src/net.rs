@@ -2,7 +2,7 @@
 
 use std::future::Future;
 use std::net::SocketAddr;
-use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::atomic::{AtomicU32, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -65,6 +65,7 @@ pub async fn run(
     let (stop_tx, stop_rx) = watch::channel(false);
     let limit = Arc::new(Semaphore::new(config.max_clients));
     let next_id = Arc::new(AtomicU32::new(1));
+    let active = Arc::new(AtomicUsize::new(0));
     let mut tasks = JoinSet::new();
     let scene_name = config.sim.scene.name.clone();
     let time_step = config.sim.scene.time_step;
@@ -85,6 +86,8 @@ pub async fn run(
                 let permit = limit.clone().try_acquire_owned().ok();
                 let conn = Connection {
                     id,
+                    active: active.clone(),
+                    spin_allowed: config.sim.pacing != crate::sim::Pacing::Fast,
                     peer,
                     sim: sim_tx.clone(),
                     stop: stop_rx.clone(),
@@ -95,6 +98,7 @@ pub async fn run(
                 let span = info_span!("client", id, %peer);
                 tasks.spawn(async move {
                     let _permit = permit.as_ref();
+                    let _active = ActiveGuard::enter(&conn.active);
                     if permit.is_none() {
                         conn.refuse(stream, "server full: too many clients").await;
                     } else if let Err(e) = conn.serve(stream).await {
@@ -123,8 +127,15 @@ pub async fn run(
     }
 }
 
+/// How long a connection polls for the next request before sleeping.
+const SERVER_SPIN: Duration = Duration::from_micros(100);
+
 struct Connection {
     id: u32,
+    /// Connections being served (the spin is for a lone client only).
+    active: Arc<AtomicUsize>,
+    /// Polling is allowed (not in fast pacing, where it would hold up stepping).
+    spin_allowed: bool,
     peer: SocketAddr,
     sim: UnboundedSender<SimMsg>,
     stop: watch::Receiver<bool>,
@@ -137,16 +148,34 @@ struct Connection {
 /// connection can tell whether the next request has already arrived.
 struct FrameReader {
     rd: tokio::net::tcp::OwnedReadHalf,
+    /// A duplicate of the socket's descriptor, for polling reads that do not
+    /// go through the runtime's readiness state (which only the reactor
+    /// refreshes, so a task that spins would never see new data through it).
+    poll: Option<std::net::TcpStream>,
     buf: Vec<u8>,
     chunk: Box<[u8]>,
+    /// Poll for up to this long before sleeping; zero: never (see `next`).
+    spin: Duration,
+    /// Moving average of how long requests took to arrive once asked for.
+    gap_estimate: Duration,
 }
 
 impl FrameReader {
     fn new(rd: tokio::net::tcp::OwnedReadHalf) -> FrameReader {
+        use std::os::fd::AsFd;
+        let poll = rd
+            .as_ref()
+            .as_fd()
+            .try_clone_to_owned()
+            .ok()
+            .map(std::net::TcpStream::from);
         FrameReader {
             rd,
+            poll,
             buf: Vec::with_capacity(64 * 1024),
             chunk: vec![0; 64 * 1024].into_boxed_slice(),
+            spin: Duration::ZERO,
+            gap_estimate: Duration::ZERO,
         }
     }
 
@@ -159,15 +188,41 @@ impl FrameReader {
     ///
     /// The length is checked against the limit before the body is read,
     /// and the buffer only ever holds bytes that arrived.
+    ///
+    /// With a spin set, and while recent requests came within it, the socket
+    /// is polled before the task sleeps: a lone lockstep client's next
+    /// request then costs no wake-up of the server thread.
     async fn next(&mut self) -> Result<Option<ClientFrame>> {
+        let asked = std::time::Instant::now();
+        let spin_until =
+            (!self.spin.is_zero() && self.gap_estimate < self.spin).then(|| asked + self.spin);
         loop {
             match simx_protocol::try_decode::<ClientFrame>(&self.buf) {
                 Ok(Some((frame, used))) => {
                     self.buf.drain(..used);
+                    self.gap_estimate = (self.gap_estimate * 3 + asked.elapsed()) / 4;
                     return Ok(Some(frame));
                 }
                 Ok(None) => {}
                 Err(e) => return Err(Error::Protocol(e.to_string())),
+            }
+            if let (Some(until), Some(poll)) = (spin_until, self.poll.as_mut()) {
+                if std::time::Instant::now() < until {
+                    use std::io::Read;
+                    // The descriptor is non-blocking (the runtime set it), so this never waits.
+                    match poll.read(&mut self.chunk) {
+                        Ok(0) => {} // end of stream: let the runtime's read report it
+                        Ok(n) => {
+                            self.buf.extend_from_slice(&self.chunk[..n]);
+                            continue;
+                        }
+                        Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
+                            std::hint::spin_loop();
+                            continue;
+                        }
+                        Err(_) => {} // the runtime's read reports it
+                    }
+                }
             }
             let n = match self.rd.try_read(&mut self.chunk) {
                 Ok(n) => n,
@@ -310,6 +365,14 @@ impl Connection {
         // Encoded replies not yet written; always empty while waiting for the network.
         let mut out = Vec::with_capacity(64 * 1024);
         loop {
+            // A lone client in lockstep gets its next request read sooner by
+            // polling than by a wake-up; with company the thread is shared,
+            // and in fast pacing it is busy stepping.
+            rd.spin = if self.spin_allowed && self.active.load(Ordering::Relaxed) == 1 {
+                SERVER_SPIN
+            } else {
+                Duration::ZERO
+            };
             let frame = tokio::select! {
                 f = rd.next() => f,
                 _ = kill.changed() => {
@@ -378,6 +441,22 @@ impl Connection {
                 return Ok(());
             }
         }
+    }
+}
+
+/// Counts a connection as active while it lives.
+struct ActiveGuard(Arc<AtomicUsize>);
+
+impl ActiveGuard {
+    fn enter(count: &Arc<AtomicUsize>) -> ActiveGuard {
+        count.fetch_add(1, Ordering::Relaxed);
+        ActiveGuard(count.clone())
+    }
+}
+
+impl Drop for ActiveGuard {
+    fn drop(&mut self) {
+        self.0.fetch_sub(1, Ordering::Relaxed);
     }
 }
 

@@ -442,8 +442,12 @@ fn churn_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
         simx.finish();
         if k % (a.connections / 10).max(1) == 0 || k + 1 == a.connections {
             let rss = resident_kib();
-            eprintln!("after {:>6} connections: resident {rss} KiB", k + 1);
-            samples.push(json!({"connections": k + 1, "rss_kib": rss}));
+            let fds = open_fds();
+            eprintln!(
+                "after {:>6} connections: resident {rss} KiB, {fds} open descriptors",
+                k + 1
+            );
+            samples.push(json!({"connections": k + 1, "rss_kib": rss, "open_fds": fds}));
         }
     }
     let elapsed = t0.elapsed().as_secs_f64();
@@ -454,6 +458,11 @@ fn churn_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
         "connections_per_s": a.connections as f64 / elapsed,
         "rss_kib": samples,
     }))
+}
+
+/// Open file descriptors of this process (Linux; 0 elsewhere).
+fn open_fds() -> usize {
+    std::fs::read_dir("/proc/self/fd").map_or(0, |d| d.count())
 }
 
 /// Resident set size of this process, KiB (Linux; 0 elsewhere).
