@@ -918,6 +918,69 @@ mod tests {
         assert!((angdiff(-3.0, 3.0) - (2.0 * PI - 6.0)).abs() < 1e-12);
     }
 
+    /// A 6 m × 4 m map, known free for x < 0 (walls along y = ±1.9), unknown beyond.
+    fn half_known() -> OccupancyGrid {
+        let mut m = OccupancyGrid::new(GridSpec::new([-3.0, -2.0], 6.0, 4.0, 10.0));
+        for r in 0..m.spec.rows {
+            for c in 0..m.spec.cols {
+                let p = m.spec.cell_center(c, r);
+                if p[0] < 0.0 {
+                    let wall = p[1].abs() > 1.9;
+                    m.set_cell(c, r, if wall { Cell::Occupied } else { Cell::Free });
+                }
+            }
+        }
+        m
+    }
+
+    #[test]
+    fn grid_plans_keep_a_footprint_away_from_unknown_space() {
+        let map = half_known();
+        let cfg = ExploreConfig::thesis("youBot", 1);
+        let robot = [-2.0, 0.0];
+        let plan = grid_plan_map(&map, &cfg, robot);
+        // 0.2 m from the unknown edge at x = 0: not plannable; 1 m away: plannable.
+        assert_eq!(plan.check([-0.2, 0.0]), Some(Cell::Occupied));
+        assert_eq!(plan.check([-1.0, 0.0]), Some(Cell::Free));
+        // The walls' inflation (0.4 m) is there too.
+        assert_eq!(plan.check([-1.0, 1.6]), Some(Cell::Occupied));
+        // A robot standing in a band can still leave it.
+        let cornered = [-0.15, 0.0];
+        let plan = grid_plan_map(&map, &cfg, cornered);
+        assert_eq!(plan.check(cornered), Some(Cell::Free));
+    }
+
+    #[test]
+    fn grid_target_is_safe_near_the_frontier_and_skips_the_blacklist() {
+        let map = half_known();
+        let cfg = ExploreConfig::thesis("youBot", 1);
+        let robot = [-2.0, 0.0];
+        let inflated = map.inflated(cfg.target_inflation);
+        let t = grid_target(&map, &inflated, &cfg, robot, &[]).expect("a frontier target");
+        let plan = grid_plan_map(&map, &cfg, robot);
+        assert_eq!(plan.check(t), Some(Cell::Free), "target {t:?} is plannable");
+        assert!(
+            t[0] > -0.9 && t[0] < 0.0,
+            "within 0.8 m of the frontier: {t:?}"
+        );
+        let other = grid_target(&map, &inflated, &cfg, robot, &[t]).expect("another target");
+        assert!(
+            pdist(other, t) >= 0.5,
+            "{other:?} is not near the blacklisted {t:?}"
+        );
+        // A fully known room has no frontier.
+        let mut known = map.clone();
+        for r in 0..known.spec.rows {
+            for c in 0..known.spec.cols {
+                if known.get(c, r) == Cell::Unknown {
+                    known.set_cell(c, r, Cell::Occupied);
+                }
+            }
+        }
+        let inflated = known.inflated(cfg.target_inflation);
+        assert_eq!(grid_target(&known, &inflated, &cfg, robot, &[]), None);
+    }
+
     #[test]
     fn coverage_and_error_on_a_hand_made_map() {
         let scene = simx_scenes::builtin("empty_room").unwrap();

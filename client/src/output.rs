@@ -204,9 +204,10 @@ pub fn write_trajectory(path: &Path, robots: &[(&str, &[TrajectoryPoint])]) -> R
     fs::write(path, s).map_err(io_err(path))
 }
 
-/// Cell-wise union of several maps: occupied wins, then free.
-pub fn merge_maps(maps: &[&OccupancyGrid]) -> OccupancyGrid {
-    let mut out = maps[0].clone();
+/// Cell-wise union of several maps of the same grid: occupied wins, then
+/// free. `None` for no maps.
+pub fn merge_maps(maps: &[&OccupancyGrid]) -> Option<OccupancyGrid> {
+    let mut out = (*maps.first()?).clone();
     let spec = out.spec;
     for m in &maps[1..] {
         for r in 0..spec.rows {
@@ -220,5 +221,101 @@ pub fn merge_maps(maps: &[&OccupancyGrid]) -> OccupancyGrid {
             }
         }
     }
-    out
+    Some(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use simx_scenes::GridSpec;
+
+    fn tmp(name: &str) -> std::path::PathBuf {
+        let d = std::env::temp_dir().join(format!("simx-output-{}-{name}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    fn small_map() -> OccupancyGrid {
+        // 4 × 3 cells of 0.5 m from (−1, −1): free bottom row, one wall cell top left.
+        let mut m = OccupancyGrid::new(GridSpec::new([-1.0, -1.0], 2.0, 1.5, 2.0));
+        for c in 0..4 {
+            m.set_cell(c, 0, Cell::Free);
+        }
+        m.set_cell(0, 2, Cell::Occupied);
+        m
+    }
+
+    #[test]
+    fn ros_map_is_top_row_first_with_map_server_values() {
+        let dir = tmp("ros");
+        write_ros_map(&dir, &small_map()).unwrap();
+        let pgm = std::fs::read(dir.join("map.pgm")).unwrap();
+        let header = b"P5\n4 3\n255\n";
+        assert_eq!(&pgm[..header.len()], header);
+        let px = &pgm[header.len()..];
+        assert_eq!(px.len(), 12);
+        assert_eq!(px[0], 0, "top-left is the wall");
+        assert_eq!(&px[1..4], &[205, 205, 205]);
+        assert_eq!(&px[8..12], &[254; 4], "bottom row free");
+        let yaml = std::fs::read_to_string(dir.join("map.yaml")).unwrap();
+        assert!(
+            yaml.contains("resolution: 0.5") && yaml.contains("origin: [-1, -1, 0.0]"),
+            "{yaml}"
+        );
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
+    fn merge_prefers_occupied_then_free() {
+        let a = small_map();
+        let mut b = OccupancyGrid::new(a.spec);
+        b.set_cell(0, 0, Cell::Occupied);
+        b.set_cell(3, 2, Cell::Free);
+        let m = merge_maps(&[&a, &b]).unwrap();
+        assert_eq!(m.get(0, 0), Cell::Occupied);
+        assert_eq!(m.get(1, 0), Cell::Free);
+        assert_eq!(m.get(3, 2), Cell::Free);
+        assert_eq!(m.get(1, 1), Cell::Unknown);
+        assert_eq!(m.get(0, 2), Cell::Occupied);
+        assert!(merge_maps(&[]).is_none());
+    }
+
+    #[test]
+    fn trajectory_and_png_are_written() {
+        let dir = tmp("traj");
+        let traj = [
+            TrajectoryPoint {
+                t: 0.05,
+                x: 0.0,
+                y: 0.0,
+                yaw: 0.0,
+            },
+            TrajectoryPoint {
+                t: 0.1,
+                x: 0.25,
+                y: -0.5,
+                yaw: 1.5,
+            },
+        ];
+        write_trajectory(&dir.join("t.csv"), &[("youBot", &traj[..])]).unwrap();
+        let csv = std::fs::read_to_string(dir.join("t.csv")).unwrap();
+        let lines: Vec<_> = csv.lines().collect();
+        assert_eq!(
+            lines,
+            [
+                "robot,t,x,y,yaw",
+                "youBot,0.050,0.000000,0.000000,0.000000",
+                "youBot,0.100,0.250000,-0.500000,1.500000"
+            ]
+        );
+        let map = small_map();
+        write_map_png(&dir.join("m.png"), &map, &[&traj[..]]).unwrap();
+        let decoder = png::Decoder::new(std::io::BufReader::new(
+            std::fs::File::open(dir.join("m.png")).unwrap(),
+        ));
+        let info = decoder.read_info().unwrap().info().clone();
+        assert!(info.width >= 4 && info.height >= 3);
+        assert_eq!(info.width * 3, info.height * 4, "keeps the map's aspect");
+        std::fs::remove_dir_all(dir).unwrap();
+    }
 }

@@ -187,7 +187,7 @@ fn run() -> anyhow::Result<i32> {
     }
     let wall_time = wall.elapsed().as_secs_f64();
     let maps: Vec<_> = results.iter().map(|r| &r.map).collect();
-    let merged = merge_maps(&maps);
+    let merged = merge_maps(&maps).context("no explorer returned a map")?;
     let (truth, reach) = {
         let t = simx_scenes::GroundTruth::rasterise(&scene, spec);
         let mut reach = vec![false; spec.len()];

@@ -172,3 +172,46 @@ impl Dedup {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_item_is_in_the_cells_its_box_overlaps() {
+        let boxes = [
+            ([0.0, 0.0], [0.2, 0.2]),
+            ([5.0, 5.0], [9.0, 5.5]),
+            ([-3.0, 2.0], [-2.9, 8.0]),
+        ];
+        let grid = SpatialGrid::new(&boxes);
+        for (i, (lo, hi)) in boxes.iter().enumerate() {
+            let mut found = Vec::new();
+            grid.query(*lo, *hi, |k| found.push(k));
+            assert!(found.contains(&(i as u32)), "item {i} found by its own box");
+            // And in the cell of each corner, through the CSR layout.
+            for p in [*lo, *hi] {
+                let (c, r) = grid.cell_coords(p);
+                let c = c.min(grid.cols as isize - 1);
+                let r = r.min(grid.rows as isize - 1);
+                let span = grid.cell_span(c, r);
+                assert!(
+                    grid.items()[span].contains(&(i as u32)),
+                    "item {i} at {p:?}"
+                );
+            }
+        }
+        assert!(grid.cell_span(-1, 0).is_empty());
+        assert!(grid.cell_span(0, 10_000).is_empty());
+    }
+
+    #[test]
+    fn dedup_sees_each_item_once_per_query() {
+        let mut d = Dedup::default();
+        d.begin(3);
+        assert!(d.first(1));
+        assert!(!d.first(1));
+        d.begin(3);
+        assert!(d.first(1), "a new query starts afresh");
+    }
+}
