@@ -9,17 +9,19 @@ use serde::{Deserializer, Serializer};
 pub trait Packed: Copy {
     /// Bytes per value.
     const SIZE: usize;
-    /// Append the value's bytes.
-    fn put(self, out: &mut Vec<u8>);
+    /// Write the value's bytes to `out` (exactly [`Packed::SIZE`] long).
+    fn put(self, out: &mut [u8]);
     /// Read a value from exactly [`Packed::SIZE`] bytes.
     fn get(bytes: &[u8]) -> Self;
 }
 
 impl Packed for f32 {
     const SIZE: usize = 4;
-    fn put(self, out: &mut Vec<u8>) {
-        out.extend_from_slice(&self.to_le_bytes());
+    #[inline]
+    fn put(self, out: &mut [u8]) {
+        out.copy_from_slice(&self.to_le_bytes());
     }
+    #[inline]
     fn get(bytes: &[u8]) -> Self {
         f32::from_le_bytes([bytes[0], bytes[1], bytes[2], bytes[3]])
     }
@@ -27,9 +29,11 @@ impl Packed for f32 {
 
 impl Packed for f64 {
     const SIZE: usize = 8;
-    fn put(self, out: &mut Vec<u8>) {
-        out.extend_from_slice(&self.to_le_bytes());
+    #[inline]
+    fn put(self, out: &mut [u8]) {
+        out.copy_from_slice(&self.to_le_bytes());
     }
+    #[inline]
     fn get(bytes: &[u8]) -> Self {
         let mut b = [0u8; 8];
         b.copy_from_slice(&bytes[..8]);
@@ -39,19 +43,21 @@ impl Packed for f64 {
 
 impl Packed for [f64; 2] {
     const SIZE: usize = 16;
-    fn put(self, out: &mut Vec<u8>) {
-        self[0].put(out);
-        self[1].put(out);
+    #[inline]
+    fn put(self, out: &mut [u8]) {
+        self[0].put(&mut out[..8]);
+        self[1].put(&mut out[8..]);
     }
+    #[inline]
     fn get(bytes: &[u8]) -> Self {
         [f64::get(&bytes[..8]), f64::get(&bytes[8..16])]
     }
 }
 
 fn to_bytes<T: Packed>(values: &[T]) -> Vec<u8> {
-    let mut out = Vec::with_capacity(values.len() * T::SIZE);
-    for v in values {
-        v.put(&mut out);
+    let mut out = vec![0u8; values.len() * T::SIZE];
+    for (chunk, v) in out.chunks_exact_mut(T::SIZE).zip(values) {
+        v.put(chunk);
     }
     out
 }
