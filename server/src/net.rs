@@ -377,36 +377,33 @@ impl Connection {
                 f = rd.next() => f,
                 _ = kill.changed() => {
                     let reason = "dropped by the server: no trigger within the client time-out".into();
-                    let _ = write_frame(wr, &ServerFrame::Fatal { reason }).await;
+                    write_last(wr, &mut out, &ServerFrame::Fatal { reason }).await;
                     return Ok(());
                 }
                 _ = self.stop.changed() => {
-                    let _ = write_frame(wr, &ServerFrame::Shutdown).await;
+                    write_last(wr, &mut out, &ServerFrame::Shutdown).await;
                     return Ok(());
                 }
             };
             let request = match frame {
-                Ok(None) => return Ok(()),
+                Ok(None) => {
+                    let _ = wr.write_all(&out).await;
+                    return Ok(());
+                }
                 Ok(Some(ClientFrame::Request(r))) => r,
                 Ok(Some(ClientFrame::Hello { .. })) => {
                     let reason = "unexpected second Hello".to_string();
-                    let _ = write_frame(
-                        wr,
-                        &ServerFrame::Fatal {
-                            reason: reason.clone(),
-                        },
-                    )
-                    .await;
+                    let fatal = ServerFrame::Fatal {
+                        reason: reason.clone(),
+                    };
+                    write_last(wr, &mut out, &fatal).await;
                     return Err(Error::Protocol(reason));
                 }
                 Err(e) => {
-                    let _ = write_frame(
-                        wr,
-                        &ServerFrame::Fatal {
-                            reason: e.to_string(),
-                        },
-                    )
-                    .await;
+                    let fatal = ServerFrame::Fatal {
+                        reason: e.to_string(),
+                    };
+                    write_last(wr, &mut out, &fatal).await;
                     return Err(e);
                 }
             };
@@ -420,7 +417,7 @@ impl Connection {
                 })
                 .is_err()
             {
-                let _ = write_frame(wr, &ServerFrame::Shutdown).await;
+                write_last(wr, &mut out, &ServerFrame::Shutdown).await;
                 return Ok(());
             }
             let reply = tokio::select! {
@@ -428,20 +425,43 @@ impl Connection {
                 _ = kill.changed() => ServerFrame::Fatal { reason: "dropped by the server: no trigger within the client time-out".into() },
                 _ = self.stop.changed() => ServerFrame::Shutdown,
             };
-            let end = !matches!(reply, ServerFrame::Reply(_));
-            simx_protocol::encode_frame_into(&reply, &mut out)
-                .map_err(|e| Error::Protocol(e.to_string()))?;
+            if !matches!(reply, ServerFrame::Reply(_)) {
+                write_last(wr, &mut out, &reply).await;
+                return Ok(());
+            }
+            if let Err(e) = simx_protocol::encode_frame_into(&reply, &mut out) {
+                let reason = format!("cannot send the reply: {e}");
+                write_last(
+                    wr,
+                    &mut out,
+                    &ServerFrame::Fatal {
+                        reason: reason.clone(),
+                    },
+                )
+                .await;
+                return Err(Error::Protocol(reason));
+            }
             // When the client's next request is already here (a non-waiting
             // call followed by a trigger, say), answer both with one write.
-            if end || !rd.frame_buffered() {
+            if !rd.frame_buffered() {
                 wr.write_all(&out).await?;
                 out.clear();
             }
-            if end {
-                return Ok(());
-            }
         }
     }
+}
+
+/// The connection's last words: the replies still in `out`, then `last`.
+async fn write_last(
+    wr: &mut tokio::net::tcp::OwnedWriteHalf,
+    out: &mut Vec<u8>,
+    last: &ServerFrame,
+) {
+    if simx_protocol::encode_frame_into(last, out).is_err() {
+        tracing::warn!("could not encode the final frame");
+    }
+    let _ = wr.write_all(out).await;
+    out.clear();
 }
 
 /// Counts a connection as active while it lives.

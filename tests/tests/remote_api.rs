@@ -317,3 +317,53 @@ fn real_time_streams_refresh_buffer_reads_without_blocking_calls() {
         std::thread::yield_now();
     }
 }
+
+#[test]
+fn pipelined_requests_are_answered_in_order_then_a_bad_frame_ends_cleanly() {
+    use simx_protocol::{Call, Command, Request, WireMode};
+    let server = spawn_server("empty_room");
+    let mut s = std::net::TcpStream::connect(server.addr()).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+    let hello = ClientFrame::Hello {
+        protocol: "simx".into(),
+        version: simx_protocol::PROTOCOL_VERSION,
+        client_name: "pipeline".into(),
+    };
+    s.write_all(&encode_frame(&hello).unwrap()).unwrap();
+    let _welcome: ServerFrame = simx_protocol::read_frame(&mut s).unwrap().unwrap();
+    // Three requests in one write, then a second Hello (a protocol error).
+    let request = |seq, call| {
+        ClientFrame::Request(Request {
+            seq,
+            commands: vec![Command {
+                call,
+                mode: WireMode::Once,
+            }],
+        })
+    };
+    let mut bytes = Vec::new();
+    for (seq, name) in [(1, "youBot"), (2, "noSuchThing"), (3, "youBot_center")] {
+        let call = Call::GetObjectHandle { name: name.into() };
+        bytes.extend(encode_frame(&request(seq, call)).unwrap());
+    }
+    bytes.extend(encode_frame(&hello).unwrap());
+    s.write_all(&bytes).unwrap();
+    for want in 1..=3u64 {
+        match simx_protocol::read_frame::<ServerFrame, _>(&mut s)
+            .unwrap()
+            .unwrap()
+        {
+            ServerFrame::Reply(r) => {
+                assert_eq!(r.seq, want);
+                let ok = matches!(r.results[0], simx_protocol::CallResult::Ok(_));
+                assert_eq!(ok, want != 2, "{:?}", r.results);
+            }
+            f => panic!("reply {want}: {f:?}"),
+        }
+    }
+    let last: ServerFrame = simx_protocol::read_frame(&mut s).unwrap().unwrap();
+    assert!(
+        matches!(last, ServerFrame::Fatal { ref reason } if reason.contains("Hello")),
+        "{last:?}"
+    );
+}
