@@ -93,7 +93,8 @@ pub struct ExploreConfig {
     /// A rotation or drive that makes no progress for this long (seconds of
     /// simulated time) is given up: the path counts as failed and the robot
     /// scans again. Not in the thesis, where the loop would wait forever;
-    /// it never fires in a run without contacts.
+    /// it fires only for a robot that is stuck against something or has
+    /// waited that long for a teammate to clear its way.
     pub stall_timeout: f64,
     /// Grid mode plans only where the disc of this radius (metres) stays
     /// clear of unknown cells, so the robot never drives or turns into an

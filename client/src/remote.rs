@@ -17,9 +17,9 @@
 //! it usually is in V-REP. While streams are active, a call made a cycle
 //! after the previous send also sends an empty message, so that buffer
 //! reads in a real-time loop see fresh values; replies that have arrived
-//! are taken in at every call, without waiting. Unlike V-REP there is no
-//! background thread: a queued command waits for the client's next call
-//! (or [`Simx::finish`]).
+//! are taken in, without waiting, by the first call of each cycle. Unlike
+//! V-REP there is no background thread: a queued command waits for the
+//! client's next call (or [`Simx::finish`]).
 
 use std::collections::BTreeMap;
 use std::io::{Read, Write};
