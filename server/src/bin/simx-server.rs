@@ -14,7 +14,15 @@ const USAGE: &str =
                    [--autostart] [--record FILE]
        simx-server --replay FILE";
 
-fn main() -> anyhow::Result<()> {
+fn main() {
+    if let Err(e) = run() {
+        // One clear line, whatever RUST_BACKTRACE says.
+        eprintln!("simx-server: {e:#}");
+        std::process::exit(2);
+    }
+}
+
+fn run() -> anyhow::Result<()> {
     tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()),
@@ -110,6 +118,12 @@ fn main() -> anyhow::Result<()> {
     config.sim.seed = seed.unwrap_or(scene.seed);
     config.sim.client_timeout = Duration::from_secs_f64(timeout);
     config.sim.autostart = autostart;
+    if sync_clients > config.max_clients {
+        bail!(
+            "--sync-clients {sync_clients}: the server takes at most {} clients",
+            config.max_clients
+        );
+    }
     config.sim.sync_clients = sync_clients;
     config.sim.record = record;
     let rt = tokio::runtime::Builder::new_multi_thread()
