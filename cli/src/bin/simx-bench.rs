@@ -432,9 +432,18 @@ fn churn_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
     let mut samples = Vec::new();
     let t0 = Instant::now();
     for k in 0..a.connections {
+        // Each connection leaves state on the server (a stream, a claim),
+        // all of which must go with it; signals are the world's and stay.
         let mut simx = Simx::start(&addr, false, Duration::from_secs(10), "churn")?;
-        let (rc, _) = simx.get_object_position(1, -1, OpMode::Streaming);
-        let _ = rc;
+        let (rc, robot) = simx.get_object_handle("youBot", OpMode::OneshotWait);
+        if rc != ReturnCode::OK {
+            bail!("the scene {:?} has no youBot", a.scene);
+        }
+        simx.get_object_position(robot, -1, OpMode::Streaming);
+        simx.set_string_signal(&format!("churn{}", k % 8), b"x", OpMode::Oneshot);
+        // The previous client's claim may not be released yet (its
+        // disconnect races this connect), so the result is not checked.
+        simx.claim_robot(robot);
         let (rc, _) = simx.get_ping_time();
         if rc != ReturnCode::OK {
             bail!("ping failed on connection {k}: {rc:?}");
