@@ -550,8 +550,10 @@ impl Simx {
         self.lookup(&key, false)
     }
 
-    /// `simxPauseCommunication`: while paused, calls collect in one message;
-    /// resuming sends them together, so they take effect in the same step.
+    /// `simxPauseCommunication`: while paused, nothing is sent and calls
+    /// collect in one message; after resuming they go out together (at the
+    /// next cycle or blocking call, see the module docs), so they take
+    /// effect in the same step.
     pub fn pause_communication(&mut self, pause: bool) -> ReturnCode {
         self.paused = pause;
         if !pause && self.flush(false).is_err() {
