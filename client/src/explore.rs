@@ -407,12 +407,10 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
             poly.extend(pts.iter().map(|q| [q[0], q[1]]));
             poly.push(pos);
             map.fill_polygon_free(&poly);
-            let peer_pos = peer_positions(simx, &peers);
+            let peer_poses = peer_poses(simx, &peers);
             for (q, hit) in pts.iter().zip(&contacts) {
                 // A hit on a teammate is not a wall.
-                let on_peer = peer_pos
-                    .iter()
-                    .any(|p| pdist(*p, [q[0], q[1]]) < PEER_RADIUS);
+                let on_peer = peer_poses.iter().any(|p| on_footprint(*p, [q[0], q[1]]));
                 if *hit && !on_peer {
                     map.set([q[0], q[1]], Cell::Occupied);
                 }
@@ -701,13 +699,14 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
     Ok(out)
 }
 
-/// Radius around a teammate's centre treated as the teammate, metres
-/// (the youBot's footprint radius of 0.353 m plus a margin).
+/// Radius around a teammate's centre that plans keep clear of (before the
+/// planning inflation), metres: the youBot's footprint radius of 0.353 m
+/// plus a margin.
 const PEER_RADIUS: f64 = 0.45;
 
 /// Handles of the `youBot_center` of every other youBot in the scene,
 /// found by V-REP's copy names (`youBot`, `youBot#0`, `youBot#1`, … up to
-/// the first missing copy), with their positions streaming.
+/// the first missing copy), with their poses streaming.
 fn find_peers(simx: &mut Simx, me: &str) -> Result<Vec<i32>> {
     let mut peers = Vec::new();
     for k in -1i32.. {
@@ -735,6 +734,11 @@ fn find_peers(simx: &mut Simx, me: &str) -> Result<Vec<i32>> {
             true,
             "simxGetObjectPosition(peer)",
         )?;
+        vrchk(
+            simx.get_object_orientation(center, -1, OpMode::Streaming).0,
+            true,
+            "simxGetObjectOrientation(peer)",
+        )?;
         peers.push(center);
     }
     Ok(peers)
@@ -749,6 +753,28 @@ fn peer_positions(simx: &mut Simx, peers: &[i32]) -> Vec<Vec2> {
             _ => None,
         })
         .collect()
+}
+
+/// Latest streamed (x, y, yaw) of each peer.
+fn peer_poses(simx: &mut Simx, peers: &[i32]) -> Vec<[f64; 3]> {
+    peers
+        .iter()
+        .filter_map(|&h| {
+            let (rc, p) = simx.get_object_position(h, -1, OpMode::Buffer);
+            let (rc2, e) = simx.get_object_orientation(h, -1, OpMode::Buffer);
+            (rc.is_ok() && rc2.is_ok()).then_some([p[0], p[1], e[2]])
+        })
+        .collect()
+}
+
+/// True if `q` lies on the footprint of a youBot at `pose` (3 cm margin for
+/// the laser's point quantisation).
+fn on_footprint(pose: [f64; 3], q: Vec2) -> bool {
+    let half = simx_scenes::RobotModel::YouBot.footprint_half_extents();
+    let (s, c) = pose[2].sin_cos();
+    let (dx, dy) = (q[0] - pose[0], q[1] - pose[1]);
+    let (lx, ly) = (c * dx + s * dy, -s * dx + c * dy);
+    lx.abs() <= half[0] + 0.03 && ly.abs() <= half[1] + 0.03
 }
 
 /// Mark every free cell within `radius` of `center` occupied.
