@@ -961,6 +961,16 @@ mod tests {
     }
 
     #[test]
+    fn teammate_footprint_follows_its_yaw() {
+        let pose = [1.0, 2.0, std::f64::consts::FRAC_PI_2];
+        // Turned by 90°: the 0.285 m half-length lies along world x.
+        assert!(on_footprint(pose, [1.3, 2.0]));
+        assert!(!on_footprint(pose, [1.0, 2.3]));
+        assert!(on_footprint(pose, [1.0, 2.2]));
+        assert!(!on_footprint(pose, [1.5, 2.0]));
+    }
+
+    #[test]
     fn grid_plans_keep_a_footprint_away_from_unknown_space() {
         let map = half_known();
         let cfg = ExploreConfig::thesis("youBot", 1);
