@@ -183,9 +183,7 @@ pub struct BeamFan {
     axes: [f64; 2],
     /// Unit direction of every beam in the robot frame.
     dirs: Vec<Vec2>,
-    /// Angle of every beam from its sensor's view axis, radians.
-    deltas: Vec<f64>,
-    /// `(sin, cos)` of every delta.
+    /// `(sin, cos)` of every beam's angle from its sensor's view axis.
     delta_sin_cos: Vec<(f64, f64)>,
     /// Maximum range, metres.
     pub range: f64,
@@ -200,14 +198,14 @@ impl BeamFan {
         let forward = -PI / 2.0;
         let axes = [forward - half_angle, forward + half_angle];
         let mut dirs = Vec::with_capacity(2 * per_sensor);
-        let mut deltas = Vec::with_capacity(2 * per_sensor);
+        let mut delta_sin_cos = Vec::with_capacity(2 * per_sensor);
         for axis in axes {
             for j in 0..per_sensor {
                 let t = -1.0 + 2.0 * j as f64 / (per_sensor - 1) as f64;
                 let delta = (tan_half * t).atan();
                 let a = axis + delta;
                 dirs.push([a.cos(), a.sin()]);
-                deltas.push(delta);
+                delta_sin_cos.push(delta.sin_cos());
             }
         }
         BeamFan {
@@ -215,8 +213,7 @@ impl BeamFan {
             tan_half,
             axes,
             dirs,
-            delta_sin_cos: deltas.iter().map(|d| d.sin_cos()).collect(),
-            deltas,
+            delta_sin_cos,
             range,
         }
     }
@@ -241,12 +238,8 @@ impl BeamFan {
         self.dirs[i]
     }
 
-    /// Angle of beam `i` from its sensor's view axis, radians (positive towards sensor +x).
-    pub fn delta(&self, i: usize) -> f64 {
-        self.deltas[i]
-    }
-
-    /// `(sin, cos)` of [`BeamFan::delta`].
+    /// `(sin, cos)` of the angle of beam `i` from its sensor's view axis
+    /// (positive towards the sensor's +x).
     pub fn delta_sin_cos(&self, i: usize) -> (f64, f64) {
         self.delta_sin_cos[i]
     }
