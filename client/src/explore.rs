@@ -777,13 +777,14 @@ fn on_footprint(pose: [f64; 3], q: Vec2) -> bool {
     lx.abs() <= half[0] + 0.03 && ly.abs() <= half[1] + 0.03
 }
 
-/// Mark every free cell within `radius` of `center` occupied.
-fn block_disc(map: &mut OccupancyGrid, center: Vec2, radius: f64) {
-    let spec = map.spec;
-    let n = (radius * spec.resolution).ceil() as i64 + 1;
+/// The cells of `spec` whose centres lie within `radius` metres of `center`
+/// (none if `center` is off the grid).
+fn cells_in_disc(spec: &GridSpec, center: Vec2, radius: f64) -> Vec<(usize, usize)> {
     let Some((c0, r0)) = spec.cell_of(center) else {
-        return;
+        return Vec::new();
     };
+    let n = (radius * spec.resolution).ceil() as i64 + 1;
+    let mut cells = Vec::new();
     for dr in -n..=n {
         for dc in -n..=n {
             let (c, r) = (c0 as i64 + dc, r0 as i64 + dr);
@@ -791,9 +792,19 @@ fn block_disc(map: &mut OccupancyGrid, center: Vec2, radius: f64) {
                 continue;
             }
             let (c, r) = (c as usize, r as usize);
-            if pdist(spec.cell_center(c, r), center) <= radius && map.get(c, r) == Cell::Free {
-                map.set_cell(c, r, Cell::Occupied);
+            if pdist(spec.cell_center(c, r), center) <= radius {
+                cells.push((c, r));
             }
+        }
+    }
+    cells
+}
+
+/// Mark every free cell within `radius` of `center` occupied.
+fn block_disc(map: &mut OccupancyGrid, center: Vec2, radius: f64) {
+    for (c, r) in cells_in_disc(&map.spec, center, radius) {
+        if map.get(c, r) == Cell::Free {
+            map.set_cell(c, r, Cell::Occupied);
         }
     }
 }
@@ -841,23 +852,9 @@ fn grid_plan_map(map: &OccupancyGrid, cfg: &ExploreConfig, pos: Vec2) -> Occupan
 /// made free in the plan map, so a robot that ended up inside the inflated
 /// band can still plan its way out (grid mode only).
 fn clear_around(plan: &mut OccupancyGrid, raw: &OccupancyGrid, pos: Vec2, radius: f64) {
-    let spec = plan.spec;
-    let Some((c0, r0)) = spec.cell_of(pos) else {
-        return;
-    };
-    let n = (radius * spec.resolution).ceil() as i64;
-    for dr in -n..=n {
-        for dc in -n..=n {
-            let (c, r) = (c0 as i64 + dc, r0 as i64 + dr);
-            if c < 0 || r < 0 || c as usize >= spec.cols || r as usize >= spec.rows {
-                continue;
-            }
-            let (c, r) = (c as usize, r as usize);
-            if pdist(spec.cell_center(c, r), pos) <= radius * 0.5 + 0.1
-                && raw.get(c, r) == Cell::Free
-            {
-                plan.set_cell(c, r, Cell::Free);
-            }
+    for (c, r) in cells_in_disc(&plan.spec, pos, radius * 0.5 + 0.1) {
+        if raw.get(c, r) == Cell::Free {
+            plan.set_cell(c, r, Cell::Free);
         }
     }
 }
