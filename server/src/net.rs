@@ -299,31 +299,21 @@ impl Connection {
                 protocol,
                 version,
                 client_name,
-            } => {
-                if protocol != PROTOCOL_NAME || version != PROTOCOL_VERSION {
-                    let reason = format!(
-                        "client speaks {protocol:?} version {version}; this server speaks {PROTOCOL_NAME:?} version {PROTOCOL_VERSION}"
-                    );
-                    write_frame(
-                        &mut wr,
-                        &ServerFrame::Refused {
-                            reason: reason.clone(),
-                        },
-                    )
-                    .await?;
-                    return Err(Error::Protocol(reason));
-                }
-                client_name
-            }
-            ClientFrame::Request(_) => {
-                let reason = "the first frame must be Hello".to_string();
-                write_frame(
-                    &mut wr,
-                    &ServerFrame::Refused {
-                        reason: reason.clone(),
-                    },
-                )
-                .await?;
+            } if protocol == PROTOCOL_NAME && version == PROTOCOL_VERSION => Ok(client_name),
+            ClientFrame::Hello {
+                protocol, version, ..
+            } => Err(format!(
+                "client speaks {protocol:?} version {version}; this server speaks {PROTOCOL_NAME:?} version {PROTOCOL_VERSION}"
+            )),
+            ClientFrame::Request(_) => Err("the first frame must be Hello".to_string()),
+        };
+        let name = match name {
+            Ok(name) => name,
+            Err(reason) => {
+                let refused = ServerFrame::Refused {
+                    reason: reason.clone(),
+                };
+                write_frame(&mut wr, &refused).await?;
                 return Err(Error::Protocol(reason));
             }
         };
