@@ -31,3 +31,22 @@ pub fn connect(server: &EmbeddedServer, name: &str) -> Simx {
     )
     .expect("client connects")
 }
+
+/// A raw TCP connection that has completed the handshake (its Welcome
+/// read), for tests that speak the wire protocol by hand.
+pub fn raw_connect(server: &EmbeddedServer, name: &str) -> std::net::TcpStream {
+    use std::io::Write;
+    let mut s = std::net::TcpStream::connect(server.addr()).expect("connects");
+    s.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+    let hello = simx_protocol::ClientFrame::Hello {
+        protocol: simx_protocol::PROTOCOL_NAME.into(),
+        version: simx_protocol::PROTOCOL_VERSION,
+        client_name: name.into(),
+    };
+    s.write_all(&simx_protocol::encode_frame(&hello).unwrap())
+        .unwrap();
+    match simx_protocol::read_frame(&mut s).unwrap() {
+        Some(simx_protocol::ServerFrame::Welcome { .. }) => s,
+        other => panic!("expected Welcome, got {other:?}"),
+    }
+}

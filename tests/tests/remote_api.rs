@@ -219,15 +219,20 @@ fn handshake_mismatch_and_garbage_get_clear_errors() {
         ServerFrame::Refused { reason } => assert!(reason.contains("version 99"), "{reason}"),
         r => panic!("{r:?}"),
     }
-    // Garbage after a good handshake: a Fatal frame, then the connection closes.
+    // A request before any Hello.
     let mut s = std::net::TcpStream::connect(server.addr()).unwrap();
-    let hello = ClientFrame::Hello {
-        protocol: "simx".into(),
-        version: simx_protocol::PROTOCOL_VERSION,
-        client_name: "g".into(),
-    };
-    s.write_all(&encode_frame(&hello).unwrap()).unwrap();
-    let _welcome: ServerFrame = simx_protocol::read_frame(&mut s).unwrap().unwrap();
+    let early = ClientFrame::Request(simx_protocol::Request {
+        seq: 1,
+        commands: vec![],
+    });
+    s.write_all(&encode_frame(&early).unwrap()).unwrap();
+    let reply: ServerFrame = simx_protocol::read_frame(&mut s).unwrap().unwrap();
+    match reply {
+        ServerFrame::Refused { reason } => assert!(reason.contains("Hello"), "{reason}"),
+        r => panic!("{r:?}"),
+    }
+    // Garbage after a good handshake: a Fatal frame, then the connection closes.
+    let mut s = simx_tests::raw_connect(&server, "g");
     s.write_all(&[5, 0, 0, 0, 0xff, 0xff, 0xff, 0xff, 0xff])
         .unwrap();
     let fatal: ServerFrame = simx_protocol::read_frame(&mut s).unwrap().unwrap();
@@ -322,15 +327,12 @@ fn real_time_streams_refresh_buffer_reads_without_blocking_calls() {
 fn pipelined_requests_are_answered_in_order_then_a_bad_frame_ends_cleanly() {
     use simx_protocol::{Call, Command, Request, WireMode};
     let server = spawn_server("empty_room");
-    let mut s = std::net::TcpStream::connect(server.addr()).unwrap();
-    s.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+    let mut s = simx_tests::raw_connect(&server, "pipeline");
     let hello = ClientFrame::Hello {
         protocol: "simx".into(),
         version: simx_protocol::PROTOCOL_VERSION,
-        client_name: "pipeline".into(),
+        client_name: "again".into(),
     };
-    s.write_all(&encode_frame(&hello).unwrap()).unwrap();
-    let _welcome: ServerFrame = simx_protocol::read_frame(&mut s).unwrap().unwrap();
     // Three requests in one write, then a second Hello (a protocol error).
     let request = |seq, call| {
         ClientFrame::Request(Request {
