@@ -51,12 +51,7 @@ fn main() {
 }
 
 fn run() -> anyhow::Result<()> {
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn".into()),
-        )
-        .with_writer(std::io::stderr)
-        .init();
+    simx_cli::init_tracing();
     let mut it = std::env::args().skip(1);
     let Some(bench) = it.next() else {
         bail!("which bench?\n{USAGE}");

@@ -92,12 +92,7 @@ fn main() {
 }
 
 fn run() -> anyhow::Result<i32> {
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn".into()),
-        )
-        .with_writer(std::io::stderr)
-        .init();
+    simx_cli::init_tracing();
     let a = args()?;
     let scene = Arc::new(simx_scenes::load(&a.scene)?);
     let robots: Vec<String> = match (&a.robot, a.robots) {
