@@ -173,13 +173,9 @@ pub async fn run_sim(config: SimConfig, mut rx: UnboundedReceiver<SimMsg>) -> Re
             // Step in bursts, taking messages between steps, then yield to the connections.
             let burst_end = Instant::now() + FAST_BURST;
             while sim.free_running() && Instant::now() < burst_end {
-                match rx.try_recv() {
-                    Ok(SimMsg::Shutdown) | Err(TryRecvError::Disconnected) => {
-                        sim.shutdown();
-                        return Ok(());
-                    }
-                    Ok(m) => sim.handle(m),
-                    Err(TryRecvError::Empty) => {}
+                if sim.take_one(&mut rx) == Inbox::Closed {
+                    sim.shutdown();
+                    return Ok(());
                 }
                 sim.advance();
             }
@@ -207,13 +203,13 @@ pub async fn run_sim(config: SimConfig, mut rx: UnboundedReceiver<SimMsg>) -> Re
         // Take whatever else has arrived before stepping, so that triggers
         // sent together are released by one step.
         loop {
-            match rx.try_recv() {
-                Ok(SimMsg::Shutdown) => {
+            match sim.take_one(&mut rx) {
+                Inbox::Handled => {}
+                Inbox::Empty => break,
+                Inbox::Closed => {
                     sim.shutdown();
                     return Ok(());
                 }
-                Ok(m) => sim.handle(m),
-                Err(_) => break,
             }
         }
         sim.advance();
@@ -222,7 +218,30 @@ pub async fn run_sim(config: SimConfig, mut rx: UnboundedReceiver<SimMsg>) -> Re
     Ok(())
 }
 
+/// What [`Sim::take_one`] found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Inbox {
+    /// A message, now handled.
+    Handled,
+    /// Nothing waiting.
+    Empty,
+    /// A shutdown, or every sender gone.
+    Closed,
+}
+
 impl Sim {
+    /// Handle the next waiting message, if any, without waiting.
+    fn take_one(&mut self, rx: &mut UnboundedReceiver<SimMsg>) -> Inbox {
+        match rx.try_recv() {
+            Ok(SimMsg::Shutdown) | Err(TryRecvError::Disconnected) => Inbox::Closed,
+            Ok(m) => {
+                self.handle(m);
+                Inbox::Handled
+            }
+            Err(TryRecvError::Empty) => Inbox::Empty,
+        }
+    }
+
     fn any_synchronous(&self) -> bool {
         self.clients.values().any(|c| c.synchronous)
     }
