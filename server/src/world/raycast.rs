@@ -604,22 +604,34 @@ mod tests {
             }
         }
         let caster = RayCaster::new(&shapes, 5.0);
-        let fan = BeamFan::new(684, 240f64.to_radians(), 5.0);
-        let mut out = vec![0.0; fan.len()];
-        let mut scratch = CastScratch::default();
         for (k, yaw) in [0.0, 0.7, -2.0, 3.1].iter().enumerate() {
             let o = [0.1 * k as f64, -0.2 * k as f64];
-            caster.cast_fan(&fan, o, *yaw, &[], &mut scratch, &mut out);
-            let (s, c) = yaw.sin_cos();
-            for (i, got) in out.iter().enumerate() {
-                let d = fan.direction(i);
-                let wd = [c * d[0] - s * d[1], s * d[0] + c * d[1]];
-                let want = caster.cast_ray_brute(o, wd, 5.0).unwrap_or(5.0);
-                assert!(
-                    (got - want).abs() < 1e-9,
-                    "yaw {yaw} beam {i}: {got} vs {want}"
-                );
-            }
+            assert_fan_matches_brute_force(&caster, o, *yaw, &[]);
+        }
+    }
+
+    /// Every beam of a fan cast from `o` at `yaw` equals the nearest hit
+    /// found by testing every primitive (static and `dynamic`), exactly.
+    fn assert_fan_matches_brute_force(
+        caster: &RayCaster,
+        o: Vec2,
+        yaw: f64,
+        dynamic: &[Primitive],
+    ) {
+        let fan = BeamFan::new(684, 240f64.to_radians(), 5.0);
+        let mut out = vec![0.0; fan.len()];
+        caster.cast_fan(&fan, o, yaw, dynamic, &mut CastScratch::default(), &mut out);
+        let (s, c) = yaw.sin_cos();
+        for (i, got) in out.iter().enumerate() {
+            let d = fan.direction(i);
+            let wd = [c * d[0] - s * d[1], s * d[0] + c * d[1]];
+            let dyn_hit = dynamic.iter().filter_map(|p| p.ray_hit(o, wd));
+            let want = caster
+                .cast_ray_brute(o, wd, 5.0)
+                .into_iter()
+                .chain(dyn_hit)
+                .fold(5.0, f64::min);
+            assert_eq!(*got, want, "from {o:?} at yaw {yaw}, beam {i}");
         }
     }
 
@@ -666,9 +678,6 @@ mod tests {
             });
         }
         let caster = RayCaster::new(&shapes, 5.0);
-        let fan = BeamFan::new(684, 240f64.to_radians(), 5.0);
-        let mut out = vec![0.0; fan.len()];
-        let mut scratch = CastScratch::default();
         let mut dynamic = Vec::new();
         Primitive::push_shape(
             &Shape::Rect {
@@ -678,21 +687,9 @@ mod tests {
             },
             &mut dynamic,
         );
-        for (k, o) in viewpoints.iter().enumerate() {
+        for o in viewpoints {
             for yaw in [0.0, 1.3, -2.9] {
-                caster.cast_fan(&fan, *o, yaw, &dynamic, &mut scratch, &mut out);
-                let (s, c) = f64::sin_cos(yaw);
-                for (i, got) in out.iter().enumerate() {
-                    let d = fan.direction(i);
-                    let wd = [c * d[0] - s * d[1], s * d[0] + c * d[1]];
-                    let dyn_hit = dynamic.iter().filter_map(|p| p.ray_hit(*o, wd));
-                    let want = caster
-                        .cast_ray_brute(*o, wd, 5.0)
-                        .into_iter()
-                        .chain(dyn_hit)
-                        .fold(5.0, f64::min);
-                    assert_eq!(*got, want, "viewpoint {k} yaw {yaw} beam {i}");
-                }
+                assert_fan_matches_brute_force(&caster, o, yaw, &dynamic);
             }
         }
     }
