@@ -355,6 +355,8 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
     // (sim time, position, yaw) when the robot last moved noticeably.
     let mut progress: (f64, Vec2, f64) = (0.0, pos, 0.0);
     let mut blacklist: Vec<Vec2> = Vec::new();
+    // Grid mode: the planning map a target was chosen on, for its plan.
+    let mut grid_plan: Option<OccupancyGrid> = None;
 
     let mut out = Exploration {
         map: map.clone(),
@@ -467,7 +469,12 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
                         Some(candidate[randi(&mut rng, candidate.len())])
                     }
                 }
-                FrontierRule::Grid => grid_target(&map, &inflated, cfg, pos, &blacklist),
+                FrontierRule::Grid => {
+                    let plan = grid_plan_map(&map, cfg, pos);
+                    let t = grid_target(&inflated, &plan, pos, &blacklist);
+                    grid_plan = Some(plan);
+                    t
+                }
             };
             match chosen {
                 Some(t) => {
@@ -482,7 +489,10 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
             out.plans += 1;
             let mut plan_map = match cfg.frontier {
                 FrontierRule::Thesis => map.inflated(cfg.plan_inflation),
-                FrontierRule::Grid => grid_plan_map(&map, cfg, pos),
+                // The map the target was chosen on: same map, same position.
+                FrontierRule::Grid => grid_plan
+                    .take()
+                    .unwrap_or_else(|| grid_plan_map(&map, cfg, pos)),
             };
             for p in peer_positions(simx, &peers) {
                 // Never over the robot's own position, or every plan would fail at the start.
@@ -859,17 +869,17 @@ fn clear_around(plan: &mut OccupancyGrid, raw: &OccupancyGrid, pos: Vec2, radius
     }
 }
 
-/// Grid mode: breadth-first over cells free in the planning map, from the
-/// robot, to the first cell within 0.8 m of a frontier cluster that is not
-/// near an earlier failed target.
+/// Grid mode: breadth-first over cells free in `plan` (the planning map of
+/// [`grid_plan_map`]), from the robot, to the first cell within 0.8 m of a
+/// frontier cluster of `target_map` that is not near an earlier failed or
+/// visited target.
 fn grid_target(
-    map: &OccupancyGrid,
     target_map: &OccupancyGrid,
-    cfg: &ExploreConfig,
+    plan: &OccupancyGrid,
     pos: Vec2,
     blacklist: &[Vec2],
 ) -> Option<Vec2> {
-    let spec = map.spec;
+    let spec = plan.spec;
     // Frontiers of the target-inflated copy, as the thesis takes its
     // candidates: the unknown inside and behind obstacles is walled off by
     // the inflated faces, so it never counts as a frontier.
@@ -896,7 +906,6 @@ fn grid_target(
             }
         }
     }
-    let plan = grid_plan_map(map, cfg, pos);
     let (c0, r0) = spec.cell_of(pos)?;
     let mut seen = vec![false; spec.len()];
     let mut queue = std::collections::VecDeque::from([(c0, r0)]);
@@ -990,14 +999,14 @@ mod tests {
         let cfg = ExploreConfig::thesis("youBot", 1);
         let robot = [-2.0, 0.0];
         let inflated = map.inflated(cfg.target_inflation);
-        let t = grid_target(&map, &inflated, &cfg, robot, &[]).expect("a frontier target");
         let plan = grid_plan_map(&map, &cfg, robot);
+        let t = grid_target(&inflated, &plan, robot, &[]).expect("a frontier target");
         assert_eq!(plan.check(t), Some(Cell::Free), "target {t:?} is plannable");
         assert!(
             t[0] > -0.9 && t[0] < 0.0,
             "within 0.8 m of the frontier: {t:?}"
         );
-        let other = grid_target(&map, &inflated, &cfg, robot, &[t]).expect("another target");
+        let other = grid_target(&inflated, &plan, robot, &[t]).expect("another target");
         assert!(
             pdist(other, t) >= 0.5,
             "{other:?} is not near the blacklisted {t:?}"
@@ -1012,7 +1021,8 @@ mod tests {
             }
         }
         let inflated = known.inflated(cfg.target_inflation);
-        assert_eq!(grid_target(&known, &inflated, &cfg, robot, &[]), None);
+        let plan = grid_plan_map(&known, &cfg, robot);
+        assert_eq!(grid_target(&inflated, &plan, robot, &[]), None);
     }
 
     #[test]
