@@ -4,7 +4,7 @@
 //!
 //! ```text
 //! simx-bench world    [--scene NAME|FILE] [--robots N] [--steps K] [--seed S]
-//! simx-bench scan     [--obstacles N] [--scans K] [--seed S]
+//! simx-bench scan     [--obstacles N] [--field M] [--scans K] [--seed S]
 //! simx-bench lockstep [--scene NAME|FILE] [--clients N] [--steps K] [--seed S] [--spin-us U]
 //! simx-bench churn    [--connections N]
 //! simx-bench replay   [--scene NAME|FILE] [--steps K]
@@ -21,12 +21,13 @@ use simx_cli::parse;
 use simx_client::Simx;
 use simx_protocol::{OpMode, ReturnCode};
 use simx_scenes::{Bounds, Obstacle, ObstacleKind, Scene, Shape};
-use simx_server::world::{World, HOKUYO_SIGNAL};
+use simx_server::world::reference::ParryCaster;
+use simx_server::world::{Scan, World, HOKUYO_SIGNAL};
 use simx_server::{EmbeddedServer, Pacing, ServerConfig};
 
 const USAGE: &str =
     "usage: simx-bench world    [--scene NAME|FILE] [--robots N] [--steps K] [--seed S]
-       simx-bench scan     [--obstacles N] [--scans K] [--seed S]
+       simx-bench scan     [--obstacles N] [--field M] [--scans K] [--seed S]
        simx-bench lockstep [--scene NAME|FILE] [--clients N] [--steps K] [--seed S] [--spin-us U]
        simx-bench churn    [--connections N]
        simx-bench replay   [--scene NAME|FILE] [--steps K]";
@@ -36,6 +37,8 @@ struct Args {
     robots: usize,
     steps: u64,
     obstacles: usize,
+    /// Side of the square obstacle field, metres.
+    field: f64,
     scans: usize,
     clients: usize,
     connections: usize,
@@ -61,6 +64,7 @@ fn run() -> anyhow::Result<()> {
         robots: 1,
         steps: 0,
         obstacles: 10,
+        field: 100.0,
         scans: 2000,
         clients: 1,
         connections: 10_000,
@@ -73,6 +77,7 @@ fn run() -> anyhow::Result<()> {
             "--robots" => a.robots = parse(&flag, it.next())?,
             "--steps" => a.steps = parse(&flag, it.next())?,
             "--obstacles" => a.obstacles = parse(&flag, it.next())?,
+            "--field" => a.field = parse(&flag, it.next())?,
             "--scans" => a.scans = parse(&flag, it.next())?,
             "--clients" => a.clients = parse(&flag, it.next())?,
             "--connections" => a.connections = parse(&flag, it.next())?,
@@ -163,20 +168,25 @@ fn world_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
     }))
 }
 
-/// `n` seeded random boxes and cylinders in a walled 100 m × 100 m field.
-fn obstacle_field(n: usize, seed: u64) -> anyhow::Result<Scene> {
+/// `n` seeded random boxes and cylinders in a `side` × `side` field
+/// (metres), with 16 robots placed in free space as viewpoints.
+fn obstacle_field(n: usize, side: f64, seed: u64) -> anyhow::Result<Scene> {
+    if !(side.is_finite() && side >= 4.0) {
+        bail!("--field must be at least 4 m, not {side}");
+    }
     let mut scene = simx_scenes::builtin("empty_room")?;
     scene.name = format!("field_{n}");
+    let h = side / 2.0;
     scene.bounds = Bounds {
-        min: [-50.0, -50.0],
-        max: [50.0, 50.0],
+        min: [-h, -h],
+        max: [h, h],
     };
     scene.obstacles.clear();
     scene.robots.clear();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut unit = move || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
     for k in 0..n {
-        let center = [unit() * 100.0 - 50.0, unit() * 100.0 - 50.0];
+        let center = [unit() * side - h, unit() * side - h];
         let shape = if k % 4 == 3 {
             Shape::Circle {
                 center,
@@ -203,7 +213,7 @@ fn obstacle_field(n: usize, seed: u64) -> anyhow::Result<Scene> {
 }
 
 fn scan_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
-    let scene = Arc::new(obstacle_field(a.obstacles, a.seed)?);
+    let scene = Arc::new(obstacle_field(a.obstacles, a.field, a.seed)?);
     let mut world = World::new(scene.clone(), a.seed);
     let robots = scene.robots.len();
     for k in 0..robots * 4 {
@@ -216,27 +226,58 @@ fn scan_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
             t.elapsed().as_secs_f64()
         })
         .collect();
-    let hits: usize = world
+    let scan_us = median_us(samples);
+    let fan = world.beam_fan();
+    let scans: Vec<&Scan> = world
         .robots()
         .iter()
         .filter_map(|r| r.scan.as_ref())
-        .map(|s| {
-            s.ranges
-                .iter()
-                .filter(|d| **d < world.beam_fan().range)
-                .count()
-        })
+        .collect();
+    let hits: usize = scans
+        .iter()
+        .map(|s| s.ranges.iter().filter(|d| **d < fan.range).count())
         .sum();
-    let scan_us = median_us(samples);
+
+    // The yardstick: one ray at a time through parry's BVH, from the same
+    // viewpoints. It sees no robots, so beams that hit one may differ.
+    let shapes: Vec<Shape> = scene.shapes().copied().collect();
+    let parry = ParryCaster::new(&shapes);
+    let mut ranges = vec![0.0; fan.len()];
+    let mut differing = 0;
+    for s in &scans {
+        parry.cast_fan(fan, s.origin, s.yaw, &mut ranges);
+        differing += ranges
+            .iter()
+            .zip(&s.ranges)
+            .filter(|(p, w)| (*p - *w).abs() > 1e-9)
+            .count();
+    }
+    let parry_samples: Vec<f64> = (0..(a.scans / 10).max(1))
+        .map(|k| {
+            let s = scans[k % scans.len()];
+            let t = Instant::now();
+            parry.cast_fan(fan, s.origin, s.yaw, &mut ranges);
+            t.elapsed().as_secs_f64()
+        })
+        .collect();
+    let parry_us = median_us(parry_samples);
+    let all_beams = scans.len() * fan.len();
     eprintln!(
-        "scan: {} obstacles in 100 m x 100 m, {robots} viewpoints, median {scan_us:.2} us per 684-ray scan ({:.0} % of rays hit)",
+        "scan: {} obstacles in {f} m x {f} m, {robots} viewpoints, median {scan_us:.2} us per {}-ray scan ({:.0} % of rays hit)",
         a.obstacles,
-        100.0 * hits as f64 / (robots * world.beam_fan().len()) as f64
+        fan.len(),
+        100.0 * hits as f64 / all_beams as f64,
+        f = a.field,
+    );
+    eprintln!(
+        "  parry2d BVH, one ray at a time: median {parry_us:.2} us per scan; {differing} of {all_beams} beams differ (by robots in view)",
     );
     Ok(json!({
         "bench": "scan",
         "obstacles": a.obstacles,
+        "field_m": a.field,
         "scan_us_median": scan_us,
+        "parry_bvh_scan_us_median": parry_us,
     }))
 }
 

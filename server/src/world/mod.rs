@@ -9,6 +9,7 @@ pub mod frames;
 pub mod grid;
 pub mod objects;
 pub mod raycast;
+pub mod reference;
 pub mod youbot;
 
 use std::collections::BTreeMap;

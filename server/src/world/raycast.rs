@@ -635,11 +635,18 @@ mod tests {
         }
     }
 
-    #[test]
-    fn dense_field_with_occlusion_culling_matches_brute_force() {
-        // 3000 shapes in 30 m × 30 m: most of what is in range is hidden, so
-        // this exercises the culling; viewpoints include one outside the grid
-        // and robots as dynamic primitives.
+    /// Viewpoints in [`dense_field`], one of them outside its grid.
+    const DENSE_VIEWPOINTS: [Vec2; 5] = [
+        [0.0, 0.0],
+        [7.3, -2.1],
+        [-14.9, 14.9],
+        [17.0, 3.0],
+        [0.31, 0.07],
+    ];
+
+    /// 3000 seeded shapes in 30 m × 30 m, none within 0.5 m of a viewpoint
+    /// (a sensor is never inside an obstacle).
+    fn dense_field() -> Vec<Shape> {
         let mut x: u64 = 987654321;
         let mut next = || {
             x ^= x << 13;
@@ -647,18 +654,10 @@ mod tests {
             x ^= x << 17;
             (x >> 11) as f64 / (1u64 << 53) as f64
         };
-        let viewpoints = [
-            [0.0, 0.0],
-            [7.3, -2.1],
-            [-14.9, 14.9],
-            [17.0, 3.0],
-            [0.31, 0.07],
-        ];
         let mut shapes = Vec::new();
         for i in 0..3000 {
             let c = [next() * 30.0 - 15.0, next() * 30.0 - 15.0];
-            // Sensors are never inside an obstacle: keep the viewpoints clear.
-            if viewpoints
+            if DENSE_VIEWPOINTS
                 .iter()
                 .any(|v| (v[0] - c[0]).hypot(v[1] - c[1]) < 0.5)
             {
@@ -677,7 +676,14 @@ mod tests {
                 }
             });
         }
-        let caster = RayCaster::new(&shapes, 5.0);
+        shapes
+    }
+
+    #[test]
+    fn dense_field_with_occlusion_culling_matches_brute_force() {
+        // Most of what is in range is hidden, so this exercises the culling,
+        // with a robot as a dynamic primitive.
+        let caster = RayCaster::new(&dense_field(), 5.0);
         let mut dynamic = Vec::new();
         Primitive::push_shape(
             &Shape::Rect {
@@ -687,11 +693,39 @@ mod tests {
             },
             &mut dynamic,
         );
-        for o in viewpoints {
+        for o in DENSE_VIEWPOINTS {
             for yaw in [0.0, 1.3, -2.9] {
                 assert_fan_matches_brute_force(&caster, o, yaw, &dynamic);
             }
         }
+    }
+
+    #[test]
+    fn dense_field_agrees_with_parry_bvh() {
+        // An oracle that shares no geometry code with the caster: parry's
+        // cuboids and balls in its own BVH. Only rounding may differ.
+        let shapes = dense_field();
+        let caster = RayCaster::new(&shapes, 5.0);
+        let parry = crate::world::reference::ParryCaster::new(&shapes);
+        let fan = BeamFan::new(684, 240f64.to_radians(), 5.0);
+        let (mut ours, mut theirs) = (vec![0.0; fan.len()], vec![0.0; fan.len()]);
+        let mut hits = 0;
+        for o in DENSE_VIEWPOINTS {
+            for yaw in [0.0, 1.3, -2.9] {
+                caster.cast_fan(&fan, o, yaw, &[], &mut CastScratch::default(), &mut ours);
+                parry.cast_fan(&fan, o, yaw, &mut theirs);
+                for (i, (a, b)) in ours.iter().zip(&theirs).enumerate() {
+                    assert!(
+                        (a - b).abs() < 1e-9,
+                        "from {o:?} at yaw {yaw}, beam {i}: {a} vs {b}"
+                    );
+                    hits += usize::from(*a < 5.0);
+                }
+            }
+        }
+        // The comparison means something only if most beams hit (two
+        // viewpoints are at the field's edge or outside it).
+        assert!(hits > 15 * 684 / 2, "{hits}");
     }
 
     #[test]
