@@ -16,7 +16,7 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 
 use parry2d_f64::na::{Isometry2, Vector2};
-use parry2d_f64::shape::{Ball, Cuboid, Shape as ParryShape};
+use parry2d_f64::shape::{Ball, Cuboid, SharedShape};
 use rand_chacha::rand_core::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use simx_scenes::{Pose2, RobotModel, Scene, Shape, Vec2};
@@ -573,21 +573,26 @@ impl World {
 }
 
 fn overlaps(iso: &Isometry2<f64>, cuboid: &Cuboid, shape: &Shape) -> bool {
-    let (other_iso, other): (Isometry2<f64>, Box<dyn ParryShape>) = match *shape {
+    let (other_iso, other) = to_parry(shape);
+    parry2d_f64::query::intersection_test(iso, cuboid, &other_iso, other.as_ref()).unwrap_or(true)
+}
+
+/// A scene shape as a parry shape and its pose.
+fn to_parry(shape: &Shape) -> (Isometry2<f64>, SharedShape) {
+    match *shape {
         Shape::Rect {
             center,
             half_extents,
             yaw,
         } => (
             Isometry2::new(Vector2::new(center[0], center[1]), yaw),
-            Box::new(Cuboid::new(Vector2::new(half_extents[0], half_extents[1]))),
+            SharedShape::new(Cuboid::new(Vector2::new(half_extents[0], half_extents[1]))),
         ),
         Shape::Circle { center, radius } => (
             Isometry2::new(Vector2::new(center[0], center[1]), 0.0),
-            Box::new(Ball::new(radius)),
+            SharedShape::new(Ball::new(radius)),
         ),
-    };
-    parry2d_f64::query::intersection_test(iso, cuboid, &other_iso, other.as_ref()).unwrap_or(true)
+    }
 }
 
 /// Pose after moving with a constant body twist for `dt` seconds (midpoint rule).

@@ -8,10 +8,11 @@
 
 use parry2d_f64::math::{Isometry, Point, Vector};
 use parry2d_f64::query::{Ray, RayCast};
-use parry2d_f64::shape::{Ball, Compound, Cuboid, SharedShape};
+use parry2d_f64::shape::Compound;
 use simx_scenes::{Shape, Vec2};
 
 use super::raycast::BeamFan;
+use super::to_parry;
 
 /// Static shapes in one parry `Compound`, cast one ray at a time.
 pub struct ParryCaster {
@@ -22,23 +23,7 @@ pub struct ParryCaster {
 impl ParryCaster {
     /// Build the BVH over `shapes`.
     pub fn new(shapes: &[Shape]) -> ParryCaster {
-        let parts: Vec<(Isometry<f64>, SharedShape)> = shapes
-            .iter()
-            .map(|s| match *s {
-                Shape::Rect {
-                    center,
-                    half_extents,
-                    yaw,
-                } => (
-                    Isometry::new(Vector::new(center[0], center[1]), yaw),
-                    SharedShape::new(Cuboid::new(Vector::new(half_extents[0], half_extents[1]))),
-                ),
-                Shape::Circle { center, radius } => (
-                    Isometry::translation(center[0], center[1]),
-                    SharedShape::new(Ball::new(radius)),
-                ),
-            })
-            .collect();
+        let parts: Vec<_> = shapes.iter().map(to_parry).collect();
         ParryCaster {
             compound: (!parts.is_empty()).then(|| Compound::new(parts)),
         }
