@@ -122,3 +122,41 @@ fn clear_failures_and_exit_codes() {
     assert!(!out.status.success());
     assert!(!String::from_utf8_lossy(&out.stderr).is_empty());
 }
+
+#[test]
+fn help_describes_every_flag_of_the_usage_line() {
+    let out = Command::new(env!("CARGO_BIN_EXE_simx-explore"))
+        .arg("--help")
+        .output()
+        .expect("simx-explore runs");
+    assert_eq!(out.status.code(), Some(0));
+    let help = String::from_utf8_lossy(&out.stdout);
+    let (usage, body) = help
+        .split_once("\n\n")
+        .expect("usage, then the description");
+    let flags: Vec<&str> = usage
+        .split(|c: char| c == '[' || c == ']' || c.is_whitespace())
+        .filter(|w| w.starts_with("--"))
+        .collect();
+    assert!(flags.len() >= 10, "{flags:?}");
+    for flag in flags {
+        assert!(
+            body.contains(&format!("  {flag} ")),
+            "{flag} is not described:\n{help}"
+        );
+    }
+    for (scene, _) in simx_scenes::BUILTIN_SCENES {
+        assert!(body.contains(scene), "{scene} is not listed");
+    }
+
+    let bad = Command::new(env!("CARGO_BIN_EXE_simx-explore"))
+        .arg("--frobnicate")
+        .output()
+        .expect("simx-explore runs");
+    assert_eq!(bad.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        err.contains("--frobnicate") && err.contains("usage:"),
+        "{err}"
+    );
+}

@@ -85,7 +85,8 @@ pub fn builtin(name: &str) -> Result<Scene, SceneError> {
     }
 }
 
-fn builtin_names() -> String {
+/// The names of the shipped scenes, joined by commas (for messages and help texts).
+pub fn builtin_names() -> String {
     BUILTIN_SCENES
         .iter()
         .map(|(n, _)| *n)

@@ -32,6 +32,25 @@ const USAGE: &str =
        simx-bench churn    [--connections N]
        simx-bench replay   [--scene NAME|FILE] [--steps K]";
 
+const HELP: &str = "
+Throughput figures; human-readable lines on stderr, one JSON object as the
+last line of stdout.
+
+  world     steps of a scene's world with N robots, each scanning every step
+            [--scene thesis_room --robots 1 --steps 2000]
+  scan      684-ray scans among N seeded random obstacles in an M x M field,
+            with parry2d's per-ray BVH measured beside them as a yardstick
+            [--obstacles 10 --field 100 --scans 2000]
+  lockstep  N synchronous clients over loopback TCP, each checking that it
+            sees every step [--clients 1 --steps 10000]
+  churn     N connects and disconnects; server memory and open descriptors
+            [--connections 10000]
+  replay    record a run, then replay it checking every digest [--steps 10000]
+
+--seed S seeds every bench [1]; --spin-us U sets how long a lockstep client
+spins before it sleeps on a reply [100, or 0 on one core].
+";
+
 struct Args {
     scene: String,
     robots: usize,
@@ -84,7 +103,7 @@ fn run() -> anyhow::Result<()> {
             "--seed" => a.seed = parse(&flag, it.next())?,
             "--spin-us" => a.spin_us = Some(parse(&flag, it.next())?),
             "-h" | "--help" => {
-                println!("{USAGE}");
+                println!("{USAGE}\n{HELP}");
                 return Ok(());
             }
             f => bail!("unknown argument {f:?}\n{USAGE}"),
@@ -97,7 +116,7 @@ fn run() -> anyhow::Result<()> {
         "churn" => churn_bench(&a)?,
         "replay" => replay_bench(&a)?,
         "-h" | "--help" => {
-            println!("{USAGE}");
+            println!("{USAGE}\n{HELP}");
             return Ok(());
         }
         b => bail!("unknown bench {b:?}\n{USAGE}"),

@@ -20,6 +20,27 @@ use simx_server::{EmbeddedServer, Pacing, ServerConfig};
 const USAGE: &str = "usage: simx-explore [--connect ADDR:PORT] [--scene NAME|FILE] [--robot NAME] [--robots N]
                     [--seed N] [--out DIR] [--max-sim-time S] [--frontier thesis|grid] [--plots] [--json]";
 
+const HELP: &str = "
+Explore a scene as the 2018 thesis does (scan, frontier, PRM path, drive;
+repeat), against an embedded server or a running simx-server.
+
+  --connect ADDR:PORT    use a running simx-server instead of an embedded one
+  --scene NAME|FILE      built-in scene or TOML scene file [thesis_room]
+  --robot NAME           the robot to drive [the scene's first]
+  --robots N             explore with the scene's first N robots together, 1 to 64 [1]
+  --seed N               seed of the roadmaps, N + k for the k-th robot; the
+                         world keeps its scene's seed [1]
+  --out DIR              where map.png, map.pgm + map.yaml, trajectory.csv and
+                         summary.json go [out]
+  --max-sim-time S       give up after S simulated seconds [7200]
+  --frontier thesis|grid the thesis loop as written, or the fixed grid loop [thesis]
+  --plots                also write one plot of map, roadmap and path per plan
+  --json                 print the summary as one JSON line on stdout
+
+Exit codes: 0 the exploration ended by its own rule, 3 --max-sim-time ran
+out, 2 any error (bad arguments, unknown robot, lost server).
+";
+
 struct Args {
     connect: Option<String>,
     scene: String,
@@ -66,7 +87,10 @@ fn args() -> anyhow::Result<Args> {
             "--plots" => a.plots = true,
             "--json" => a.json = true,
             "-h" | "--help" => {
-                println!("{USAGE}");
+                println!(
+                    "{USAGE}\n{HELP}\nBuilt-in scenes: {}.",
+                    simx_scenes::builtin_names()
+                );
                 std::process::exit(0);
             }
             f => bail!("unknown argument {f:?}\n{USAGE}"),

@@ -14,6 +14,29 @@ const USAGE: &str =
                    [--autostart] [--record FILE]
        simx-server --replay FILE";
 
+const HELP: &str = "
+Serve a scene over the simx remote API (V-REP's legacy remote API over TCP).
+
+  --scene NAME|FILE         built-in scene or TOML scene file [thesis_room]
+  --port P                  TCP port, 0 for any free one [19997]
+  --bind ADDR               address to listen on [127.0.0.1]
+  --mode realtime|fast|sync pacing while no client is synchronous: wall-clock
+                            time, as fast as possible, or only on triggers [realtime]
+  --sync all|any            with synchronous clients, step when all of them have
+                            triggered (a barrier) or when any has (V-REP's rule) [all]
+  --sync-clients N          hold the first step until N clients are synchronous [0]
+  --seed N                  seed of the world's noise [the scene's]
+  --client-timeout SECONDS  drop a synchronous client that keeps the others
+                            waiting this long [10]
+  --autostart               start the simulation without waiting for a client's start
+  --record FILE             write every applied command and every step's digest
+  --replay FILE             re-run a record headless and check every digest
+                            (exit 0 if all match, 1 at the first that differs)
+
+It prints `listening on ADDR:PORT` once it accepts connections; Ctrl-C stops it.
+Errors are one line on stderr and exit code 2.
+";
+
 fn main() {
     if let Err(e) = run() {
         // One clear line, whatever RUST_BACKTRACE says.
@@ -85,7 +108,10 @@ fn run() -> anyhow::Result<()> {
             "--record" => record = Some(value()?.into()),
             "--replay" => replay_file = Some(value()?.into()),
             "-h" | "--help" => {
-                println!("{USAGE}");
+                println!(
+                    "{USAGE}\n{HELP}\nBuilt-in scenes: {}.",
+                    simx_scenes::builtin_names()
+                );
                 return Ok(());
             }
             other => bail!("unknown argument {other:?}\n{USAGE}"),
