@@ -858,15 +858,32 @@ fn grid_plan_map(map: &OccupancyGrid, cfg: &ExploreConfig, pos: Vec2) -> Occupan
     plan
 }
 
-/// Cells within `radius` of the robot that the raw map knows to be free are
-/// made free in the plan map, so a robot that ended up inside the inflated
-/// band can still plan its way out (grid mode only).
+/// Cells within `radius` of the robot that the raw map knows to be free, and
+/// that are no nearer an occupied cell than the robot itself, are made free
+/// in the plan map: a robot that ended up inside the inflated band can still
+/// plan its way out, but never further in (grid mode only).
 fn clear_around(plan: &mut OccupancyGrid, raw: &OccupancyGrid, pos: Vec2, radius: f64) {
-    for (c, r) in cells_in_disc(&plan.spec, pos, radius * 0.5 + 0.1) {
-        if raw.get(c, r) == Cell::Free {
+    let disc = radius * 0.5 + 0.1;
+    // Clearances beyond the band need no clearing; looking that far is enough.
+    let horizon = radius + disc;
+    let own = obstacle_clearance(raw, pos, horizon).min(radius);
+    for (c, r) in cells_in_disc(&plan.spec, pos, disc) {
+        if raw.get(c, r) == Cell::Free
+            && obstacle_clearance(raw, plan.spec.cell_center(c, r), horizon) >= own
+        {
             plan.set_cell(c, r, Cell::Free);
         }
     }
+}
+
+/// Distance from `p` to the centre of the nearest occupied cell of `map`,
+/// metres, or `horizon` if none is nearer.
+fn obstacle_clearance(map: &OccupancyGrid, p: Vec2, horizon: f64) -> f64 {
+    cells_in_disc(&map.spec, p, horizon)
+        .into_iter()
+        .filter(|&(c, r)| map.get(c, r) == Cell::Occupied)
+        .map(|(c, r)| pdist(map.spec.cell_center(c, r), p))
+        .fold(horizon, f64::min)
 }
 
 /// Grid mode: breadth-first over cells free in `plan` (the planning map of
@@ -991,6 +1008,36 @@ mod tests {
         let cornered = [-0.15, 0.0];
         let plan = grid_plan_map(&map, &cfg, cornered);
         assert_eq!(plan.check(cornered), Some(Cell::Free));
+    }
+
+    #[test]
+    fn a_robot_in_the_wall_band_may_leave_it_but_not_go_deeper() {
+        let map = half_known();
+        let cfg = ExploreConfig::thesis("youBot", 1);
+        // 0.29 m from the nearest wall cell centre (y = 1.95), inside the 0.4 m band.
+        let robot = [-1.05, 1.66];
+        let plan = grid_plan_map(&map, &cfg, robot);
+        assert_eq!(plan.check(robot), Some(Cell::Free));
+        assert_eq!(
+            plan.check([-1.05, 1.55]),
+            Some(Cell::Free),
+            "away from the wall"
+        );
+        assert_eq!(
+            plan.check([-1.25, 1.65]),
+            Some(Cell::Free),
+            "along it, no nearer"
+        );
+        assert_eq!(
+            plan.check([-1.05, 1.75]),
+            Some(Cell::Occupied),
+            "towards it"
+        );
+        assert_eq!(
+            plan.check([-0.85, 1.85]),
+            Some(Cell::Occupied),
+            "towards it"
+        );
     }
 
     #[test]
