@@ -99,6 +99,28 @@ fn three_explorers_share_one_world_deterministically() {
 }
 
 #[test]
+fn three_grid_explorers_give_way_to_each_other() {
+    let v = summary(
+        "multi_grid",
+        &[
+            "--scene",
+            "multi_robot",
+            "--robots",
+            "3",
+            "--frontier",
+            "grid",
+        ],
+    );
+    assert_eq!(v["collisions"], 0);
+    let coverage = v["coverage"].as_f64().unwrap();
+    assert!(coverage >= 0.99, "merged coverage {coverage}");
+    // Robots that waited on each other until the stall guard fired: 19 to
+    // 40 of them before teammates gave way and cut-off frontiers were waited for.
+    let stalls = v["stalls"].as_u64().unwrap();
+    assert!(stalls <= 2, "{stalls} stalls");
+}
+
+#[test]
 fn grid_frontier_explores_the_maze_without_contact() {
     let v = summary("maze_grid", &["--scene", "maze", "--frontier", "grid"]);
     assert_eq!(v["collisions"], 0);

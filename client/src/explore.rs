@@ -88,8 +88,15 @@ pub struct ExploreConfig {
     /// [`ExploreConfig::peer_distance`]; laser hits on them are not mapped;
     /// plans go around them. Not in the thesis, which drove one robot.
     pub avoid_peers: bool,
-    /// Centre-to-centre distance below which the robot does not drive towards a peer, metres.
+    /// Centre-to-centre distance below which the robot does not drive
+    /// towards a peer that stands in its way, metres.
     pub peer_distance: f64,
+    /// A robot stopped by a teammate in its way plans again, around the
+    /// teammate where it stands, after waiting this long (seconds of
+    /// simulated time) times one plus its rank in the team (`youBot` 0,
+    /// `youBot#0` 1, …): of two robots that block each other, the first
+    /// gives way first.
+    pub peer_wait: f64,
     /// A rotation or drive that makes no progress for this long (seconds of
     /// simulated time) is given up: the path counts as failed and the robot
     /// scans again. Not in the thesis, where the loop would wait forever;
@@ -135,6 +142,7 @@ impl ExploreConfig {
             follow_to_goal: false,
             avoid_peers: true,
             peer_distance: 1.1,
+            peer_wait: 3.0,
             stall_timeout: 20.0,
             unknown_clearance: simx_scenes::RobotModel::YouBot.footprint_radius() + 0.1,
             plot_dir: None,
@@ -328,10 +336,10 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
     )?;
     let mut h: YoubotHandles = youbot_init(simx, &suffix)?;
     h = youbot_hokuyo_init(simx, h)?;
-    let peers = if cfg.avoid_peers {
+    let (peers, rank) = if cfg.avoid_peers {
         find_peers(simx, &cfg.robot)?
     } else {
-        Vec::new()
+        (Vec::new(), 0)
     };
     vrchk(simx.synchronous(true), false, "simxSynchronous")?;
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
@@ -355,8 +363,14 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
     // (sim time, position, yaw) when the robot last moved noticeably.
     let mut progress: (f64, Vec2, f64) = (0.0, pos, 0.0);
     let mut blacklist: Vec<Vec2> = Vec::new();
-    // Grid mode: the planning map a target was chosen on, for its plan.
+    // Grid mode: the planning map a target was chosen on (teammates blocked), for its plan.
     let mut grid_plan: Option<OccupancyGrid> = None;
+    // Grid mode: every frontier left is cut off by teammates, waited for since this sim time.
+    let mut blocked_by_team = false;
+    let mut waiting_since: Option<f64> = None;
+    let mut retry_at = 0.0;
+    // Sim time since which a teammate has stood in the robot's way.
+    let mut blocked_since: Option<f64> = None;
 
     let mut out = Exploration {
         map: map.clone(),
@@ -446,7 +460,7 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
             }
         }
 
-        if stage == Stage::Target {
+        if stage == Stage::Target && out.steps as f64 * dt >= retry_at {
             let inflated = map.inflated(cfg.target_inflation);
             let chosen = match cfg.frontier {
                 FrontierRule::Thesis => {
@@ -470,18 +484,40 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
                     }
                 }
                 FrontierRule::Grid => {
-                    let plan = grid_plan_map(&map, cfg, pos);
+                    let mut plan = grid_plan_map(&map, cfg, pos);
+                    let teammates = peer_positions(simx, &peers);
+                    let unblocked = (!teammates.is_empty()).then(|| plan.clone());
+                    block_peers(&mut plan, &teammates, pos, cfg);
                     let t = grid_target(&inflated, &plan, pos, &blacklist);
+                    // Frontiers that only teammates cut off are waited for, not given up.
+                    blocked_by_team = t.is_none()
+                        && unblocked.is_some_and(|free| {
+                            grid_target(&inflated, &free, pos, &blacklist).is_some()
+                        });
                     grid_plan = Some(plan);
                     t
                 }
             };
+            let now = out.steps as f64 * dt;
             match chosen {
                 Some(t) => {
                     target = t;
                     stage = Stage::Pathfind;
+                    waiting_since = None;
                 }
-                None => break 'run FinishReason::NoCandidates,
+                None if blocked_by_team
+                    && now - *waiting_since.get_or_insert(now) < cfg.stall_timeout =>
+                {
+                    forw_back_vel = 0.0;
+                    rot_vel = 0.0;
+                    retry_at = now + TEAM_RETRY_PERIOD;
+                }
+                None => {
+                    if waiting_since.is_some() {
+                        out.stalls += 1;
+                    }
+                    break 'run FinishReason::NoCandidates;
+                }
             }
         }
 
@@ -494,11 +530,8 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
                     .take()
                     .unwrap_or_else(|| grid_plan_map(&map, cfg, pos)),
             };
-            for p in peer_positions(simx, &peers) {
-                // Never over the robot's own position, or every plan would fail at the start.
-                let radius = (PEER_RADIUS + cfg.plan_inflation).min(pdist(p, pos) - 0.15);
-                block_disc(&mut plan_map, p, radius);
-            }
+            // (Grid mode chose its target on this map with the same discs: they add nothing.)
+            block_peers(&mut plan_map, &peer_positions(simx, &peers), pos, cfg);
             let prm = Prm::build(
                 &plan_map,
                 cfg.prm_nodes,
@@ -589,13 +622,16 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
                 0.0
             };
             let heading = [w[0] - pos[0], w[1] - pos[1]];
+            // In the way: near, ahead, and its keep-out disc across the leg to the waypoint.
+            let keep_out = PEER_RADIUS + simx_scenes::RobotModel::YouBot.footprint_radius();
             let blocked = peer_positions(simx, &peers).iter().any(|p| {
                 let to = [p[0] - pos[0], p[1] - pos[1]];
                 let along = to[0] * heading[0] + to[1] * heading[1];
-                pdist(*p, pos) < cfg.peer_distance && along > 0.0
+                pdist(*p, pos) < cfg.peer_distance
+                    && along > 0.0
+                    && segment_distance(*p, pos, w) < keep_out
             });
             if blocked {
-                // Wait for the teammate to move (the stall guard replans if it does not).
                 forw_back_vel = 0.0;
             }
             if path_stage + skip_last + 1 == path.len() {
@@ -608,6 +644,17 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
             } else if d < cfg.waypoint_tolerance {
                 path_stage += 1;
                 stage = Stage::PathCheck;
+            }
+            if blocked && stage == Stage::Forward {
+                let now = out.steps as f64 * dt;
+                let since = *blocked_since.get_or_insert(now);
+                if now - since > cfg.peer_wait * (1 + rank) as f64 {
+                    // Same target, a new plan around the teammate where it stands.
+                    blocked_since = None;
+                    stage = Stage::Pathfind;
+                }
+            } else {
+                blocked_since = None;
             }
         }
 
@@ -716,9 +763,11 @@ const PEER_RADIUS: f64 = 0.45;
 
 /// Handles of the `youBot_center` of every other youBot in the scene,
 /// found by V-REP's copy names (`youBot`, `youBot#0`, `youBot#1`, … up to
-/// the first missing copy), with their poses streaming.
-fn find_peers(simx: &mut Simx, me: &str) -> Result<Vec<i32>> {
+/// the first missing copy), with their poses streaming; and the rank of
+/// `me` in that order (how many teammates come before it).
+fn find_peers(simx: &mut Simx, me: &str) -> Result<(Vec<i32>, usize)> {
     let mut peers = Vec::new();
+    let mut rank = None;
     for k in -1i32.. {
         let suffix = if k < 0 {
             String::new()
@@ -734,6 +783,7 @@ fn find_peers(simx: &mut Simx, me: &str) -> Result<Vec<i32>> {
             break;
         }
         if name == me {
+            rank = Some(peers.len());
             continue;
         }
         let (rc, center) =
@@ -751,7 +801,20 @@ fn find_peers(simx: &mut Simx, me: &str) -> Result<Vec<i32>> {
         )?;
         peers.push(center);
     }
-    Ok(peers)
+    let rank = rank.unwrap_or(peers.len());
+    Ok((peers, rank))
+}
+
+/// Distance from `p` to the segment from `a` to `b`, metres.
+fn segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f64 {
+    let ab = [b[0] - a[0], b[1] - a[1]];
+    let len2 = ab[0] * ab[0] + ab[1] * ab[1];
+    let u = if len2 > 0.0 {
+        (((p[0] - a[0]) * ab[0] + (p[1] - a[1]) * ab[1]) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    pdist(p, [a[0] + u * ab[0], a[1] + u * ab[1]])
 }
 
 /// Latest streamed (x, y) of each peer.
@@ -808,6 +871,20 @@ fn cells_in_disc(spec: &GridSpec, center: Vec2, radius: f64) -> Vec<(usize, usiz
         }
     }
     cells
+}
+
+/// While teammates cut off every frontier left, look again this often,
+/// seconds of simulated time.
+const TEAM_RETRY_PERIOD: f64 = 1.0;
+
+/// Block a disc around each teammate in `plan`: [`PEER_RADIUS`] plus the
+/// planning inflation, but never over the robot's own position (or every
+/// plan would fail at its start).
+fn block_peers(plan: &mut OccupancyGrid, teammates: &[Vec2], pos: Vec2, cfg: &ExploreConfig) {
+    for &p in teammates {
+        let radius = (PEER_RADIUS + cfg.plan_inflation).min(pdist(p, pos) - 0.15);
+        block_disc(plan, p, radius);
+    }
 }
 
 /// Mark every free cell within `radius` of `center` occupied.
@@ -981,6 +1058,15 @@ mod tests {
             }
         }
         m
+    }
+
+    #[test]
+    fn segment_distance_clamps_to_the_ends() {
+        let (a, b) = ([0.0, 0.0], [2.0, 0.0]);
+        assert!((segment_distance([1.0, 0.5], a, b) - 0.5).abs() < 1e-12);
+        assert!((segment_distance([3.0, 0.0], a, b) - 1.0).abs() < 1e-12);
+        assert!((segment_distance([-0.3, -0.4], a, b) - 0.5).abs() < 1e-12);
+        assert!((segment_distance([1.0, 1.0], a, a) - 2f64.sqrt()).abs() < 1e-12);
     }
 
     #[test]
