@@ -215,6 +215,8 @@ pub struct Exploration {
     pub collisions: i32,
     /// Moves given up after [`ExploreConfig::stall_timeout`] without progress.
     pub stalls: u64,
+    /// Times a turn was blocked by a contact and the robot backed away first.
+    pub escapes: u64,
     /// Pose after every step.
     pub trajectory: Vec<TrajectoryPoint>,
     /// Coverage over time, (sim time, coverage), when ground truth was given.
@@ -231,6 +233,8 @@ enum Stage {
     PathCheck,
     Rotate,
     Forward,
+    /// Backing away from a contact that blocks a turn, then back to the turn.
+    Escape,
 }
 
 impl Stage {
@@ -242,6 +246,7 @@ impl Stage {
             Stage::PathCheck => "path_check",
             Stage::Rotate => "rotate",
             Stage::Forward => "forward",
+            Stage::Escape => "escape",
         }
     }
 }
@@ -348,7 +353,7 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
     let dt = simx.time_step();
     let tty = std::io::stderr().is_terminal();
 
-    let (mut forw_back_vel, left_right_vel, mut rot_vel) = (0.0, 0.0, 0.0);
+    let (mut forw_back_vel, mut left_right_vel, mut rot_vel) = (0.0, 0.0, 0.0);
     let mut prev_ori = 0.0;
     let mut stage = Stage::Scan;
     let mut scan_stage = 0;
@@ -371,6 +376,11 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
     let mut retry_at = 0.0;
     // Sim time since which a teammate has stood in the robot's way.
     let mut blocked_since: Option<f64> = None;
+    // (sim time, yaw) since which a commanded turn has not turned the robot.
+    let mut turn_check: Option<(f64, f64)> = None;
+    // While backing away from a contact that blocks a turn; how many times since the last target.
+    let mut escape: Option<Escape> = None;
+    let mut target_escapes = 0u32;
 
     let mut out = Exploration {
         map: map.clone(),
@@ -383,6 +393,7 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
         path_length_m: 0.0,
         collisions: 0,
         stalls: 0,
+        escapes: 0,
         trajectory: Vec::new(),
         coverage_curve: Vec::new(),
         world_digest: 0,
@@ -658,10 +669,67 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
             }
         }
 
-        // Stall guard: a move that makes no progress is given up (see ExploreConfig::stall_timeout).
-        let moving = matches!(stage, Stage::Rotate | Stage::Forward)
-            || (stage == Stage::Scan && matches!(scan_stage, 1 | 2));
         let now = out.steps as f64 * dt;
+        if let (Stage::Escape, Some(esc)) = (stage, escape.as_mut()) {
+            let (p, e) = read_pose(simx)?;
+            pos = [p[0], p[1]];
+            yaw = e[2];
+            match esc.next_direction(now, pos, yaw) {
+                Some(u) => {
+                    // World direction to the body frame: forwBackVel is +y, leftRightVel +x.
+                    let (s, c) = yaw.sin_cos();
+                    left_right_vel = ESCAPE_SPEED * (c * u[0] + s * u[1]);
+                    forw_back_vel = ESCAPE_SPEED * (-s * u[0] + c * u[1]);
+                    rot_vel = 0.0;
+                }
+                None => {
+                    forw_back_vel = 0.0;
+                    left_right_vel = 0.0;
+                    stage = esc.resume;
+                    escape = None;
+                }
+            }
+        }
+
+        // A turn that does not turn: the footprint touches something, and
+        // would until the stall guard gives the move up. Back away first.
+        let turning =
+            stage == Stage::Rotate || (stage == Stage::Scan && matches!(scan_stage, 1 | 2));
+        if stage == Stage::Target {
+            target_escapes = 0;
+        }
+        // Past a few tries the stall guard gives the move up instead.
+        if turning && rot_vel.abs() >= 0.05 && target_escapes < MAX_ESCAPES {
+            let (t0, yaw0) = *turn_check.get_or_insert((now, yaw));
+            if angdiff(yaw, yaw0).abs() > 0.5f64.to_radians() {
+                turn_check = Some((now, yaw));
+            } else if now - t0 >= TURN_BLOCKED_AFTER {
+                let (p, e) = read_pose(simx)?;
+                let trf = transform(p, e);
+                let (pts, contacts) = youbot_hokuyo(simx, &h, OpMode::Buffer, Some(&trf));
+                let mut near: Vec<Vec2> = pts
+                    .iter()
+                    .zip(&contacts)
+                    .filter(|(_, hit)| **hit)
+                    .map(|(q, _)| [q[0], q[1]])
+                    .collect();
+                near.extend(peer_positions(simx, &peers));
+                let away = away_from_nearest(&map, &near, pos);
+                tracing::debug!(robot = %cfg.robot, ?stage, x = pos[0], y = pos[1], ?away, "turn blocked: backing away");
+                turn_check = None;
+                out.escapes += 1;
+                target_escapes += 1;
+                escape = Some(Escape::new(stage, now, pos, away));
+                stage = Stage::Escape;
+                rot_vel = 0.0;
+            }
+        } else {
+            turn_check = None;
+        }
+
+        // Stall guard: a move that makes no progress is given up (see ExploreConfig::stall_timeout).
+        let moving = matches!(stage, Stage::Rotate | Stage::Forward | Stage::Escape)
+            || (stage == Stage::Scan && matches!(scan_stage, 1 | 2));
         if !moving
             || pdist(pos, progress.1) > 0.01
             || angdiff(yaw, progress.2).abs() > 1f64.to_radians()
@@ -673,6 +741,10 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
             forw_back_vel = 0.0;
             rot_vel = 0.0;
             progress = (now, pos, yaw);
+            if let (Stage::Escape, Some(esc)) = (stage, escape.take()) {
+                stage = esc.resume;
+                left_right_vel = 0.0;
+            }
             if stage == Stage::Scan {
                 stage = Stage::Target;
                 scan_stage = 3;
@@ -873,6 +945,116 @@ fn cells_in_disc(spec: &GridSpec, center: Vec2, radius: f64) -> Vec<(usize, usiz
     cells
 }
 
+/// A commanded turn that has not turned the robot for this long (seconds of
+/// simulated time) is blocked by a contact.
+const TURN_BLOCKED_AFTER: f64 = 1.0;
+/// Escapes tried per target before the stall guard is left to give the move up.
+const MAX_ESCAPES: u32 = 3;
+/// Speed of backing away, metres per second (`youbot_drive` units: m/s of
+/// the body, before its ramp).
+const ESCAPE_SPEED: f64 = 0.1;
+/// Backing away is done once the robot is this far from where it began, metres.
+const ESCAPE_DISTANCE: f64 = 0.12;
+/// A direction that has not moved the robot 1 cm in this long (seconds) is
+/// blocked too: the next one is tried.
+const PROBE_TIME: f64 = 0.5;
+/// Distance from the robot's centre to the nearest occupied cell centre
+/// at which it can turn on the spot, metres: the footprint's circumradius
+/// (0.353 m), half a cell (the wall's face may lie that much nearer) and a margin.
+const TURN_CLEARANCE: f64 = 0.44;
+
+/// Backing away from a contact that blocks a turn ([`Stage::Escape`]).
+///
+/// The laser sees 240°, so the contact may be out of sight, behind the
+/// robot. Directions are tried in turn until one moves the robot
+/// [`ESCAPE_DISTANCE`]: straight away from the nearest obstacle known
+/// within reach of the turn (if any), then, in the body frame, ahead
+/// (body −y, the laser's view axis), ahead and to each side, and to each side.
+#[derive(Debug, Clone, Copy)]
+struct Escape {
+    /// The stage to go back to.
+    resume: Stage,
+    /// Where the robot began, world metres.
+    start: Vec2,
+    /// World direction away from the nearest known obstacle.
+    away: Option<Vec2>,
+    /// The direction being tried, and when and where its try began.
+    probe: usize,
+    probe_since: f64,
+    probe_from: Vec2,
+}
+
+/// Body-frame directions an [`Escape`] tries after the known way out.
+const ESCAPE_PROBES: [Vec2; 5] = [
+    [0.0, -1.0],
+    [
+        std::f64::consts::FRAC_1_SQRT_2,
+        -std::f64::consts::FRAC_1_SQRT_2,
+    ],
+    [
+        -std::f64::consts::FRAC_1_SQRT_2,
+        -std::f64::consts::FRAC_1_SQRT_2,
+    ],
+    [1.0, 0.0],
+    [-1.0, 0.0],
+];
+
+impl Escape {
+    fn new(resume: Stage, now: f64, pos: Vec2, away: Option<Vec2>) -> Escape {
+        Escape {
+            resume,
+            start: pos,
+            away,
+            probe: if away.is_some() { 0 } else { 1 },
+            probe_since: now,
+            probe_from: pos,
+        }
+    }
+
+    /// The world direction to move in now, or `None` when done (far enough
+    /// away, or every direction tried).
+    fn next_direction(&mut self, now: f64, pos: Vec2, yaw: f64) -> Option<Vec2> {
+        if pdist(pos, self.start) >= ESCAPE_DISTANCE {
+            return None;
+        }
+        if now - self.probe_since >= PROBE_TIME {
+            if pdist(pos, self.probe_from) < 0.01 {
+                self.probe += 1;
+            }
+            self.probe_since = now;
+            self.probe_from = pos;
+        }
+        if self.probe == 0 {
+            return self.away;
+        }
+        let b = ESCAPE_PROBES.get(self.probe - 1)?;
+        let (s, c) = yaw.sin_cos();
+        Some([c * b[0] - s * b[1], s * b[0] + c * b[1]])
+    }
+}
+
+/// The unit world direction straight away from the nearest of the occupied
+/// cells of `map` and the points `near` (laser hits, teammates' centres)
+/// that can keep the robot at `pos` from turning on the spot, if any.
+fn away_from_nearest(map: &OccupancyGrid, near: &[Vec2], pos: Vec2) -> Option<Vec2> {
+    // A teammate's centre counts from two circumradii: two footprints turning.
+    let teammate_reach = 2.0 * simx_scenes::RobotModel::YouBot.footprint_radius() + 0.03;
+    let cells = cells_in_disc(&map.spec, pos, TURN_CLEARANCE)
+        .into_iter()
+        .filter(|&(c, r)| map.get(c, r) == Cell::Occupied)
+        .map(|(c, r)| map.spec.cell_center(c, r));
+    let points = near
+        .iter()
+        .copied()
+        .filter(|q| pdist(pos, *q) < TURN_CLEARANCE.max(teammate_reach));
+    let (d, q) = cells
+        .chain(points)
+        .map(|q| (pdist(pos, q), q))
+        .filter(|(d, _)| *d > 1e-6)
+        .min_by(|a, b| a.0.total_cmp(&b.0))?;
+    Some([(pos[0] - q[0]) / d, (pos[1] - q[1]) / d])
+}
+
 /// While teammates cut off every frontier left, look again this often,
 /// seconds of simulated time.
 const TEAM_RETRY_PERIOD: f64 = 1.0;
@@ -1058,6 +1240,50 @@ mod tests {
             }
         }
         m
+    }
+
+    #[test]
+    fn an_escape_tries_the_known_way_out_then_each_direction_until_one_moves() {
+        let yaw = 0.0; // body −y (ahead) is world −y
+        let mut e = Escape::new(Stage::Rotate, 10.0, [0.0, 0.0], Some([1.0, 0.0]));
+        assert_eq!(e.next_direction(10.0, [0.0, 0.0], yaw), Some([1.0, 0.0]));
+        // Not moved within PROBE_TIME: the next direction, ahead.
+        let ahead = e
+            .next_direction(10.0 + PROBE_TIME, [0.0, 0.0], yaw)
+            .unwrap();
+        assert!(pdist(ahead, [0.0, -1.0]) < 1e-12, "{ahead:?}");
+        // Moving, though not yet far enough: the same direction.
+        let t = 10.0 + 2.0 * PROBE_TIME;
+        assert_eq!(e.next_direction(t, [0.0, -0.05], yaw), Some(ahead));
+        // Far enough: done, and the caller resumes `e.resume`.
+        assert_eq!(
+            e.next_direction(t + 0.05, [0.0, -ESCAPE_DISTANCE], yaw),
+            None
+        );
+        assert_eq!(e.resume, Stage::Rotate);
+
+        // Nothing known nearby: starts ahead; every direction blocked: gives up.
+        let mut e = Escape::new(Stage::Scan, 0.0, [0.0, 0.0], None);
+        let mut tries = 0;
+        let mut t = 0.0;
+        while e.next_direction(t, [0.0, 0.0], yaw).is_some() {
+            tries += 1;
+            t += PROBE_TIME;
+            assert!(tries <= ESCAPE_PROBES.len(), "never gives up");
+        }
+        assert_eq!(tries, ESCAPE_PROBES.len());
+    }
+
+    #[test]
+    fn the_way_out_is_away_from_the_nearest_obstacle() {
+        let map = half_known();
+        // Wall cell centres at y = 1.95: nearest straight above a robot at y = 1.6.
+        let away = away_from_nearest(&map, &[], [-1.05, 1.6]).unwrap();
+        assert!(pdist(away, [0.0, -1.0]) < 1e-9, "{away:?}");
+        // Nothing within reach of a turn in the open; a teammate 0.7 m away is.
+        assert_eq!(away_from_nearest(&map, &[], [-1.05, 0.0]), None);
+        let away = away_from_nearest(&map, &[[-1.75, 0.0]], [-1.05, 0.0]).unwrap();
+        assert!(pdist(away, [1.0, 0.0]) < 1e-9, "{away:?}");
     }
 
     #[test]

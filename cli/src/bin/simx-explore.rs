@@ -244,7 +244,7 @@ fn run() -> anyhow::Result<i32> {
             json!({
                 "robot": name, "finished_reason": r.finished.as_str(), "coverage": own,
                 "sim_time_s": r.sim_time_s, "steps": r.steps, "scans": r.scans, "plans": r.plans,
-                "path_length_m": r.path_length_m, "collisions": r.collisions, "stalls": r.stalls,
+                "path_length_m": r.path_length_m, "collisions": r.collisions, "stalls": r.stalls, "escapes": r.escapes,
                 "map_digest": format!("{:016x}", r.map.digest()),
             })
         })
@@ -266,6 +266,7 @@ fn run() -> anyhow::Result<i32> {
         "path_length_m": results.iter().map(|r| r.path_length_m).sum::<f64>(),
         "collisions": results.iter().map(|r| r.collisions).sum::<i32>(),
         "stalls": results.iter().map(|r| r.stalls).sum::<u64>(),
+        "escapes": results.iter().map(|r| r.escapes).sum::<u64>(),
         "t90_s": time_to(curve, 0.9),
         "t99_s": time_to(curve, 0.99),
         "map_digest": format!("{:016x}", merged.digest()),
