@@ -370,7 +370,8 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
     let mut blacklist: Vec<Vec2> = Vec::new();
     // Grid mode: the planning map a target was chosen on (teammates blocked), for its plan.
     let mut grid_plan: Option<OccupancyGrid> = None;
-    // Grid mode: every frontier left is cut off by teammates, waited for since this sim time.
+    // Grid mode: whether teammates cut off every frontier left; since when the
+    // robot has waited for them, and when it looks again (sim time, seconds).
     let mut blocked_by_team = false;
     let mut waiting_since: Option<f64> = None;
     let mut retry_at = 0.0;
@@ -418,8 +419,9 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
                 simx.lost_reason().unwrap_or("lost").to_string(),
             ));
         }
-        let sim_time = out.steps as f64 * dt;
-        if sim_time >= cfg.max_sim_time {
+        // Simulation time, seconds: the steps taken so far.
+        let now = out.steps as f64 * dt;
+        if now >= cfg.max_sim_time {
             break 'run FinishReason::MaxSimTime;
         }
 
@@ -471,7 +473,7 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
             }
         }
 
-        if stage == Stage::Target && out.steps as f64 * dt >= retry_at {
+        if stage == Stage::Target && now >= retry_at {
             let inflated = map.inflated(cfg.target_inflation);
             let chosen = match cfg.frontier {
                 FrontierRule::Thesis => {
@@ -509,7 +511,6 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
                     t
                 }
             };
-            let now = out.steps as f64 * dt;
             match chosen {
                 Some(t) => {
                     target = t;
@@ -657,7 +658,6 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
                 stage = Stage::PathCheck;
             }
             if blocked && stage == Stage::Forward {
-                let now = out.steps as f64 * dt;
                 let since = *blocked_since.get_or_insert(now);
                 if now - since > cfg.peer_wait * (1 + rank) as f64 {
                     // Same target, a new plan around the teammate where it stands.
@@ -669,7 +669,6 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
             }
         }
 
-        let now = out.steps as f64 * dt;
         if let (Stage::Escape, Some(esc)) = (stage, escape.as_mut()) {
             let (p, e) = read_pose(simx)?;
             pos = [p[0], p[1]];
