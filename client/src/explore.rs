@@ -215,7 +215,7 @@ pub struct Exploration {
     pub collisions: i32,
     /// Moves given up after [`ExploreConfig::stall_timeout`] without progress.
     pub stalls: u64,
-    /// Times a turn was blocked by a contact and the robot backed away first.
+    /// Times a turn or drive was blocked by a contact and the robot backed away first.
     pub escapes: u64,
     /// Pose after every step.
     pub trajectory: Vec<TrajectoryPoint>,
@@ -233,7 +233,8 @@ enum Stage {
     PathCheck,
     Rotate,
     Forward,
-    /// Backing away from a contact that blocks a turn, then back to the turn.
+    /// Backing away from a contact that blocks a turn (then the turn again)
+    /// or a drive (then a new plan).
     Escape,
 }
 
@@ -377,9 +378,9 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
     let mut retry_at = 0.0;
     // Sim time since which a teammate has stood in the robot's way.
     let mut blocked_since: Option<f64> = None;
-    // (sim time, yaw) since which a commanded turn has not turned the robot.
-    let mut turn_check: Option<(f64, f64)> = None;
-    // While backing away from a contact that blocks a turn; how many times since the last target.
+    // (sim time, position, yaw) since which a commanded turn or drive has not moved the robot.
+    let mut motion_check: Option<(f64, Vec2, f64)> = None;
+    // While backing away from a contact that blocks a move; how many times since the last target.
     let mut escape: Option<Escape> = None;
     let mut target_escapes = 0u32;
 
@@ -690,19 +691,22 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
             }
         }
 
-        // A turn that does not turn: the footprint touches something, and
-        // would until the stall guard gives the move up. Back away first.
-        let turning =
-            stage == Stage::Rotate || (stage == Stage::Scan && matches!(scan_stage, 1 | 2));
+        // A turn that does not turn, or a drive that does not drive: the
+        // footprint touches something, and would until the stall guard gives
+        // the move up. Back away first.
+        let turning = (stage == Stage::Rotate
+            || (stage == Stage::Scan && matches!(scan_stage, 1 | 2)))
+            && rot_vel.abs() >= 0.05;
+        let driving = stage == Stage::Forward && forw_back_vel.abs() >= 0.02;
         if stage == Stage::Target {
             target_escapes = 0;
         }
         // Past a few tries the stall guard gives the move up instead.
-        if turning && rot_vel.abs() >= 0.05 && target_escapes < MAX_ESCAPES {
-            let (t0, yaw0) = *turn_check.get_or_insert((now, yaw));
-            if angdiff(yaw, yaw0).abs() > 0.5f64.to_radians() {
-                turn_check = Some((now, yaw));
-            } else if now - t0 >= TURN_BLOCKED_AFTER {
+        if (turning || driving) && target_escapes < MAX_ESCAPES {
+            let (t0, pos0, yaw0) = *motion_check.get_or_insert((now, pos, yaw));
+            if angdiff(yaw, yaw0).abs() > 0.5f64.to_radians() || pdist(pos, pos0) > 0.005 {
+                motion_check = Some((now, pos, yaw));
+            } else if now - t0 >= BLOCKED_AFTER {
                 let (p, e) = read_pose(simx)?;
                 let trf = transform(p, e);
                 let (pts, contacts) = youbot_hokuyo(simx, &h, OpMode::Buffer, Some(&trf));
@@ -714,16 +718,18 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
                     .collect();
                 near.extend(peer_positions(simx, &peers));
                 let away = away_from_nearest(&map, &near, pos);
-                tracing::debug!(robot = %cfg.robot, ?stage, x = pos[0], y = pos[1], ?away, "turn blocked: backing away");
-                turn_check = None;
+                tracing::debug!(robot = %cfg.robot, ?stage, x = pos[0], y = pos[1], ?away, "move blocked: backing away");
+                motion_check = None;
                 out.escapes += 1;
                 target_escapes += 1;
-                escape = Some(Escape::new(stage, now, pos, away));
+                // A blocked turn is tried again; a blocked drive plans anew from where it backed to.
+                let resume = if driving { Stage::Pathfind } else { stage };
+                escape = Some(Escape::new(resume, now, pos, away));
                 stage = Stage::Escape;
                 rot_vel = 0.0;
             }
         } else {
-            turn_check = None;
+            motion_check = None;
         }
 
         // Stall guard: a move that makes no progress is given up (see ExploreConfig::stall_timeout).
@@ -944,9 +950,9 @@ fn cells_in_disc(spec: &GridSpec, center: Vec2, radius: f64) -> Vec<(usize, usiz
     cells
 }
 
-/// A commanded turn that has not turned the robot for this long (seconds of
-/// simulated time) is blocked by a contact.
-const TURN_BLOCKED_AFTER: f64 = 1.0;
+/// A commanded turn or drive that has not moved the robot for this long
+/// (seconds of simulated time) is blocked by a contact.
+const BLOCKED_AFTER: f64 = 1.0;
 /// Escapes tried per target before the stall guard is left to give the move up.
 const MAX_ESCAPES: u32 = 3;
 /// Speed of backing away, metres per second (`youbot_drive` units: m/s of
@@ -962,7 +968,7 @@ const PROBE_TIME: f64 = 0.5;
 /// (0.353 m), half a cell (the wall's face may lie that much nearer) and a margin.
 const TURN_CLEARANCE: f64 = 0.44;
 
-/// Backing away from a contact that blocks a turn ([`Stage::Escape`]).
+/// Backing away from a contact that blocks a turn or a drive ([`Stage::Escape`]).
 ///
 /// The laser sees 240°, so the contact may be out of sight, behind the
 /// robot. Directions are tried in turn until one moves the robot
