@@ -1,0 +1,223 @@
+//! Hostile clients: well-formed requests full of bad values (unknown and
+//! negative handles, NaN and infinite velocities, empty and huge names,
+//! megabyte signals, other clients' robots), from several connections at
+//! once, while a lockstep client drives its claimed robots.
+
+use std::io::Write;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use simx_client::{OpMode, ReturnCode};
+use simx_protocol::{
+    encode_frame, read_frame, Call, ClientFrame, Command, Request, ServerFrame, WireMode,
+};
+use simx_tests::{connect, raw_connect, spawn_server};
+
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        self.0
+    }
+    fn pick<T: Clone>(&mut self, items: &[T]) -> T {
+        items[(self.next() % items.len() as u64) as usize].clone()
+    }
+    /// A handle: mostly near the real ones (0 to a few dozen), sometimes anything.
+    fn handle(&mut self) -> i32 {
+        if self.next() % 4 == 0 {
+            self.next() as i32
+        } else {
+            (self.next() % 80) as i32 - 5
+        }
+    }
+    fn value(&mut self) -> f64 {
+        let specials = [
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            1e308,
+            -1e308,
+            -0.0,
+            5e-324,
+        ];
+        if self.next() % 2 == 0 {
+            self.pick(&specials)
+        } else {
+            (self.next() % 2001) as f64 / 10.0 - 100.0
+        }
+    }
+    fn name(&mut self) -> String {
+        let names = [
+            String::new(),
+            "/".into(),
+            "#".into(),
+            "youBot".into(),
+            "youBot#99".into(),
+            "rollingJoint_fl#-1".into(),
+            "fastHokuyo_sensor1#0".into(),
+            "\u{fffd}\u{0}ünïcode".into(),
+            "x".repeat(10_000),
+        ];
+        self.pick(&names)
+    }
+}
+
+fn hostile_call(r: &mut Rng) -> Call {
+    match r.next() % 16 {
+        0 => Call::GetObjectHandle { name: r.name() },
+        1 => Call::GetObjectPosition {
+            object: r.handle(),
+            relative_to: r.handle(),
+        },
+        2 => Call::GetObjectOrientation {
+            object: r.handle(),
+            relative_to: r.handle(),
+        },
+        3 => Call::SetJointTargetVelocity {
+            joint: r.handle(),
+            velocity: r.value(),
+        },
+        4 => Call::GetJointPosition { joint: r.handle() },
+        5 => Call::ReadVisionSensor { sensor: r.handle() },
+        6 => Call::ReadHokuyo { sensor: r.handle() },
+        // Not the Hokuyo's switch (its name is not among these): that one is the lockstep client's.
+        7 => Call::SetIntegerSignal {
+            name: r.name(),
+            value: r.next() as i32,
+        },
+        8 => Call::SetFloatSignal {
+            name: r.name(),
+            value: r.value(),
+        },
+        9 => Call::SetStringSignal {
+            name: r.name(),
+            value: vec![0xAB; if r.next() % 8 == 0 { 1 << 20 } else { 3 }],
+        },
+        10 => Call::GetStringSignal { name: r.name() },
+        11 => Call::ClearIntegerSignal { name: r.name() },
+        12 => Call::ClaimRobot { robot: r.handle() },
+        13 => Call::ReleaseRobot { robot: r.handle() },
+        14 => Call::GetCollisionCount { robot: r.handle() },
+        _ => Call::GetDigest,
+    }
+}
+
+/// Send hostile requests until `stop`; every one must be answered in order,
+/// with one result per command. Returns how many were answered.
+fn harass(
+    server: &simx_server::EmbeddedServer,
+    seed: u64,
+    answered: &AtomicUsize,
+    stop: &AtomicBool,
+) -> usize {
+    let mut s = raw_connect(server, &format!("hostile{seed}"));
+    let mut r = Rng(0x9E37_79B9_7F4A_7C15 ^ seed);
+    let modes = [WireMode::Once, WireMode::Stream, WireMode::Discontinue];
+    let mut count = 0;
+    for seq in 1.. {
+        if stop.load(Ordering::Relaxed) {
+            break;
+        }
+        let n = 1 + (r.next() % 6) as usize;
+        let commands: Vec<Command> = (0..n)
+            .map(|_| Command {
+                call: hostile_call(&mut r),
+                mode: r.pick(&modes),
+            })
+            .collect();
+        let frame = ClientFrame::Request(Request { seq, commands });
+        s.write_all(&encode_frame(&frame).unwrap()).unwrap();
+        match read_frame::<ServerFrame, _>(&mut s) {
+            Ok(Some(ServerFrame::Reply(reply))) => {
+                assert_eq!(reply.seq, seq);
+                assert_eq!(reply.results.len(), n);
+            }
+            other => panic!("request {seq} of hostile{seed}: {other:?}"),
+        }
+        count += 1;
+        answered.fetch_add(1, Ordering::Relaxed);
+    }
+    count
+}
+
+/// Sets its flag when dropped.
+struct StopOnDrop<'a>(&'a AtomicBool);
+
+impl Drop for StopOnDrop<'_> {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Relaxed);
+    }
+}
+
+/// The pose of `youBot` after each of `steps` scripted lockstep steps, with
+/// `hostile` hostile clients harassing the server all the while.
+fn drive(hostile: u64, steps: usize) -> Vec<[f64; 3]> {
+    let server = spawn_server("multi_robot");
+    let answered = AtomicUsize::new(0);
+    let stop = AtomicBool::new(false);
+    std::thread::scope(|scope| {
+        // However the driver ends, even by a failed assertion, the harassers stop.
+        let _stop_them = StopOnDrop(&stop);
+        let mut c = connect(&server, "driver");
+        assert_eq!(c.start_simulation(OpMode::OneshotWait), ReturnCode::OK);
+        let mut wheels = Vec::new();
+        for suffix in ["", "#0", "#1"] {
+            let (_, robot) = c.get_object_handle(&format!("youBot{suffix}"), OpMode::OneshotWait);
+            assert_eq!(c.claim_robot(robot), ReturnCode::OK);
+            for w in ["fl", "rl", "rr", "fr"] {
+                wheels.push(
+                    c.get_object_handle(&format!("rollingJoint_{w}{suffix}"), OpMode::OneshotWait)
+                        .1,
+                );
+            }
+        }
+        let (_, reference) = c.get_object_handle("youBot_ref", OpMode::OneshotWait);
+        assert_eq!(c.synchronous(true), ReturnCode::OK);
+        // The claims are made: let the harassers loose, and drive once all are under way.
+        let harassers: Vec<_> = (0..hostile)
+            .map(|k| {
+                let (server, answered, stop) = (&server, &answered, &stop);
+                scope.spawn(move || harass(server, k, answered, stop))
+            })
+            .collect();
+        while answered.load(Ordering::Relaxed) < 5 * hostile as usize {
+            std::thread::yield_now();
+        }
+        let mut poses = Vec::new();
+        for k in 0..steps {
+            for (j, w) in wheels.iter().enumerate() {
+                let v = ((k + j) as f64 * 0.07).sin() * 6.0;
+                assert_eq!(
+                    c.set_joint_target_velocity(*w, v, OpMode::OneshotWait),
+                    ReturnCode::OK
+                );
+            }
+            assert_eq!(c.synchronous_trigger(), ReturnCode::OK);
+            let (rc, p) = c.get_object_position(reference, -1, OpMode::OneshotWait);
+            assert_eq!(rc, ReturnCode::OK);
+            let (rc, e) = c.get_object_orientation(reference, -1, OpMode::OneshotWait);
+            assert_eq!(rc, ReturnCode::OK);
+            poses.push([p[0], p[1], e[2]]);
+        }
+        drop(_stop_them);
+        for h in harassers {
+            let n = h.join().expect("a hostile client saw a wrong answer");
+            assert!(n >= 5, "only {n} hostile requests answered");
+        }
+        // The server still takes newcomers.
+        let mut late = connect(&server, "late");
+        assert_eq!(late.get_ping_time().0, ReturnCode::OK);
+        poses
+    })
+}
+
+#[test]
+fn hostile_clients_are_answered_and_cannot_move_a_claimed_robot() {
+    let quiet = drive(0, 150);
+    let harassed = drive(3, 150);
+    assert_eq!(quiet, harassed);
+    // The robot did move: the comparison means something.
+    let (a, b) = (quiet[0], quiet[quiet.len() - 1]);
+    assert!((a[0] - b[0]).hypot(a[1] - b[1]) > 0.1, "{a:?} {b:?}");
+}
