@@ -133,6 +133,11 @@ impl SpatialGrid {
         self.starts[k] as usize..self.starts[k + 1] as usize
     }
 
+    /// Number of columns and rows.
+    pub fn dims(&self) -> (usize, usize) {
+        (self.cols, self.rows)
+    }
+
     /// Every cell's items, cell after cell (an item appears once per cell it overlaps).
     pub fn items(&self) -> &[u32] {
         &self.items

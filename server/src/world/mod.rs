@@ -135,7 +135,7 @@ impl World {
             .collect();
         let laser = scene.laser;
         World {
-            caster: RayCaster::new(&statics, laser.range),
+            caster: RayCaster::new(&statics),
             static_grid: SpatialGrid::new(&boxes),
             statics,
             fan: BeamFan::new(laser.beams as usize, laser.field_of_view, laser.range),

@@ -1,11 +1,13 @@
 //! A ray caster built for laser scans: many rays from one origin.
 //!
 //! Static geometry is reduced to primitives (rectangle edges with outward
-//! normals, and circles) kept in a uniform grid. A scan gathers the primitives
-//! within range once, drops edges that face away from the origin (every
-//! rectangle is convex, so its front edges hide its back edges), and tests
-//! each primitive only against the beams inside the angle it subtends. The
-//! cost grows with what is near the sensor, not with the size of the scene.
+//! normals, and circles) kept in a uniform grid. A scan walks the grid's
+//! cells in rings around the sensor, near to far, skips cells and
+//! primitives hidden behind hits already found, drops edges that face away
+//! from the origin (every rectangle is convex, so its front edges hide its
+//! back edges), and tests each primitive only against the beams inside the
+//! angle it subtends. The cost grows with what the sensor sees, not with
+//! the size of the scene or the laser's range.
 
 use std::f64::consts::PI;
 
@@ -302,39 +304,21 @@ pub struct RayCaster {
     grid: SpatialGrid,
     /// `prims` in the grid's cell order, so a cell's primitives are contiguous in memory.
     packed: Vec<Primitive>,
-    /// Cell offsets `(dc, dr)` within reach of the longest ray, sorted by a
-    /// lower bound of their distance from any point of the origin's cell.
-    offsets: Vec<(i32, i32, f64)>,
 }
 
 impl RayCaster {
-    /// Index `shapes` for casting rays of at most `max_range` metres.
-    pub fn new(shapes: &[Shape], max_range: f64) -> RayCaster {
+    /// Index `shapes` (static geometry) for casting rays.
+    pub fn new(shapes: &[Shape]) -> RayCaster {
         let mut prims = Vec::new();
         for s in shapes {
             Primitive::push_shape(s, &mut prims);
         }
         let boxes: Vec<_> = prims.iter().map(Primitive::aabb).collect();
         let grid = SpatialGrid::new(&boxes);
-        let cell = grid.cell_size();
-        let reach = (max_range / cell).ceil() as i32 + 1;
-        let mut offsets = Vec::new();
-        for dr in -reach..=reach {
-            for dc in -reach..=reach {
-                let gap = |d: i32| (d.abs() - 1).max(0) as f64 * cell;
-                let lower = gap(dc).hypot(gap(dr));
-                if lower < max_range {
-                    offsets.push((dc, dr, lower));
-                }
-            }
-        }
-        // Ties broken by the offsets themselves, so the order is total and fixed.
-        offsets.sort_by(|a, b| a.2.total_cmp(&b.2).then((a.1, a.0).cmp(&(b.1, b.0))));
         RayCaster {
             packed: grid.items().iter().map(|&i| prims[i as usize]).collect(),
             grid,
             prims,
-            offsets,
         }
     }
 
@@ -360,10 +344,14 @@ impl RayCaster {
     /// Writes the hit distance of every beam to `out`, or `fan.range` where
     /// nothing is hit within range.
     ///
-    /// Grid cells are visited near to far; a cell, or a primitive, whose
-    /// beams have all hit something nearer than it already is skipped, so
-    /// the cost follows what is visible, not what is in range. The result
-    /// is the exact nearest hit per beam, independent of the visiting order.
+    /// Grid cells are visited in square rings around the origin's cell, near
+    /// to far, and only where the grid is; a cell, or a primitive, whose
+    /// beams have all hit something nearer than it already is skipped, and
+    /// the walk ends once every beam has hit something nearer than the next
+    /// ring. So the cost follows what is visible, not what is in range or
+    /// in the scene, and needs no memory beyond the scratch buffers. The
+    /// result is the exact nearest hit per beam, independent of the
+    /// visiting order.
     pub fn cast_fan(
         &self,
         fan: &BeamFan,
@@ -397,38 +385,81 @@ impl RayCaster {
             cast.primitive(p);
         }
         let cell = self.grid.cell_size();
+        let (cols, rows) = self.grid.dims();
+        let (cols, rows) = (cols as isize, rows as isize);
         let (oc, or) = self.grid.cell_coords(origin);
-        for &(dc, dr, lower) in &self.offsets {
+        // Rings past the farthest grid cell hold nothing.
+        let last_ring = [oc, cols - 1 - oc, or, rows - 1 - or]
+            .into_iter()
+            .map(isize::abs)
+            .max()
+            .unwrap_or(0);
+        for k in 0..=last_ring {
+            // Every cell of ring k is at least k − 1 cells away from any point of the origin's cell.
+            let lower = (k - 1).max(0) as f64 * cell;
             if lower >= r {
                 break;
             }
-            let (c, row) = (oc + dc as isize, or + dr as isize);
-            let span = self.grid.cell_span(c, row);
-            if span.is_empty() {
-                continue;
-            }
-            let (x0, y0) = self.grid.cell_min(c as usize, row as usize);
-            let rect = [
-                x0 - origin[0],
-                y0 - origin[1],
-                x0 + cell - origin[0],
-                y0 + cell - origin[1],
-            ];
-            let gx = rect[0].max(0.0).max(-rect[2]);
-            let gy = rect[1].max(0.0).max(-rect[3]);
-            let dist = (gx * gx + gy * gy).sqrt();
-            if dist >= r {
-                continue;
-            }
             cast.refresh();
-            if dist > 0.0 && cast.hidden(rect_silhouette(rect), dist) {
-                continue;
+            if cast.sector_max.iter().all(|m| *m < lower - HIDDEN_MARGIN) {
+                break;
             }
-            let ids = &self.grid.items()[span.clone()];
-            for (&id, p) in ids.iter().zip(&self.packed[span]) {
-                if scratch.dedup.first(id) {
-                    cast.primitive(p);
+            // The ring's rows at dr = ±k, then its columns at dc = ±k between them,
+            // each clipped to the grid.
+            let clip = |lo: isize, hi: isize, o: isize, n: isize| (lo.max(-o), hi.min(n - 1 - o));
+            let (c0, c1) = clip(-k, k, oc, cols);
+            let (r0, r1) = clip(-k + 1, k - 1, or, rows);
+            let edge_rows = if k == 0 { &[0][..] } else { &[-k, k][..] };
+            for &dr in edge_rows {
+                if (0..rows).contains(&(or + dr)) {
+                    for dc in c0..=c1 {
+                        self.visit_cell(&mut cast, &mut scratch.dedup, oc + dc, or + dr);
+                    }
                 }
+            }
+            if k > 0 {
+                for dc in [-k, k] {
+                    if (0..cols).contains(&(oc + dc)) {
+                        for dr in r0..=r1 {
+                            self.visit_cell(&mut cast, &mut scratch.dedup, oc + dc, or + dr);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Test the primitives of grid cell (`c`, `row`) not seen yet, unless
+    /// the cell is out of range or hidden behind hits already found.
+    #[inline]
+    fn visit_cell(&self, cast: &mut Cast<'_>, dedup: &mut Dedup, c: isize, row: isize) {
+        let span = self.grid.cell_span(c, row);
+        if span.is_empty() {
+            return;
+        }
+        let cell = self.grid.cell_size();
+        let origin = cast.origin;
+        let (x0, y0) = self.grid.cell_min(c as usize, row as usize);
+        let rect = [
+            x0 - origin[0],
+            y0 - origin[1],
+            x0 + cell - origin[0],
+            y0 + cell - origin[1],
+        ];
+        let gx = rect[0].max(0.0).max(-rect[2]);
+        let gy = rect[1].max(0.0).max(-rect[3]);
+        let dist = (gx * gx + gy * gy).sqrt();
+        if dist >= cast.fan.range {
+            return;
+        }
+        cast.refresh();
+        if dist > 0.0 && cast.hidden(rect_silhouette(rect), dist) {
+            return;
+        }
+        let ids = &self.grid.items()[span.clone()];
+        for (&id, p) in ids.iter().zip(&self.packed[span]) {
+            if dedup.first(id) {
+                cast.primitive(p);
             }
         }
     }
@@ -552,7 +583,7 @@ mod tests {
             half_extents: [0.5, 1.0],
             yaw: 0.0,
         }];
-        let caster = RayCaster::new(&boxes, 5.0);
+        let caster = RayCaster::new(&boxes);
         let t = caster.cast_ray_brute([0.0, 0.0], [1.0, 0.0], 5.0).unwrap();
         assert!((t - 2.5).abs() < 1e-12, "{t}");
         // At 45° the ray enters through the near face at y = 2.5: misses the box (y extent ±1).
@@ -603,22 +634,24 @@ mod tests {
                 });
             }
         }
-        let caster = RayCaster::new(&shapes, 5.0);
+        let caster = RayCaster::new(&shapes);
         for (k, yaw) in [0.0, 0.7, -2.0, 3.1].iter().enumerate() {
             let o = [0.1 * k as f64, -0.2 * k as f64];
-            assert_fan_matches_brute_force(&caster, o, *yaw, &[]);
+            assert_fan_matches_brute_force(&caster, o, *yaw, &[], 5.0);
         }
     }
 
-    /// Every beam of a fan cast from `o` at `yaw` equals the nearest hit
-    /// found by testing every primitive (static and `dynamic`), exactly.
+    /// Every beam of a fan of `range` metres cast from `o` at `yaw` equals
+    /// the nearest hit found by testing every primitive (static and
+    /// `dynamic`), exactly.
     fn assert_fan_matches_brute_force(
         caster: &RayCaster,
         o: Vec2,
         yaw: f64,
         dynamic: &[Primitive],
+        range: f64,
     ) {
-        let fan = BeamFan::new(684, 240f64.to_radians(), 5.0);
+        let fan = BeamFan::new(684, 240f64.to_radians(), range);
         let mut out = vec![0.0; fan.len()];
         caster.cast_fan(&fan, o, yaw, dynamic, &mut CastScratch::default(), &mut out);
         let (s, c) = yaw.sin_cos();
@@ -627,10 +660,10 @@ mod tests {
             let wd = [c * d[0] - s * d[1], s * d[0] + c * d[1]];
             let dyn_hit = dynamic.iter().filter_map(|p| p.ray_hit(o, wd));
             let want = caster
-                .cast_ray_brute(o, wd, 5.0)
+                .cast_ray_brute(o, wd, range)
                 .into_iter()
                 .chain(dyn_hit)
-                .fold(5.0, f64::min);
+                .fold(range, f64::min);
             assert_eq!(*got, want, "from {o:?} at yaw {yaw}, beam {i}");
         }
     }
@@ -683,7 +716,7 @@ mod tests {
     fn dense_field_with_occlusion_culling_matches_brute_force() {
         // Most of what is in range is hidden, so this exercises the culling,
         // with a robot as a dynamic primitive.
-        let caster = RayCaster::new(&dense_field(), 5.0);
+        let caster = RayCaster::new(&dense_field());
         let mut dynamic = Vec::new();
         Primitive::push_shape(
             &Shape::Rect {
@@ -695,7 +728,19 @@ mod tests {
         );
         for o in DENSE_VIEWPOINTS {
             for yaw in [0.0, 1.3, -2.9] {
-                assert_fan_matches_brute_force(&caster, o, yaw, &dynamic);
+                assert_fan_matches_brute_force(&caster, o, yaw, &dynamic, 5.0);
+            }
+        }
+    }
+
+    #[test]
+    fn long_ranges_and_far_viewpoints_match_brute_force() {
+        // The loader allows ranges up to 1000 m; the ring walk must stop at
+        // the grid's edge, and reach the grid from far outside it.
+        let caster = RayCaster::new(&dense_field());
+        for o in [[0.0, 0.0], [7.3, -2.1], [400.0, -300.0], [-20.0, 0.2]] {
+            for yaw in [0.0, 2.2] {
+                assert_fan_matches_brute_force(&caster, o, yaw, &[], 1000.0);
             }
         }
     }
@@ -705,7 +750,7 @@ mod tests {
         // An oracle that shares no geometry code with the caster: parry's
         // cuboids and balls in its own BVH. Only rounding may differ.
         let shapes = dense_field();
-        let caster = RayCaster::new(&shapes, 5.0);
+        let caster = RayCaster::new(&shapes);
         let parry = crate::world::reference::ParryCaster::new(&shapes);
         let fan = BeamFan::new(684, 240f64.to_radians(), 5.0);
         let (mut ours, mut theirs) = (vec![0.0; fan.len()], vec![0.0; fan.len()]);
