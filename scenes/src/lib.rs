@@ -46,8 +46,9 @@
 //! ```
 //!
 //! Unknown keys, wrong types, zero-length wall segments, non-positive sizes,
-//! non-finite numbers, robots outside the bounds or inside an obstacle or
-//! another robot are errors that name the file, line and column.
+//! non-finite numbers or numbers beyond ±10⁶ ([`load::MAX_MAGNITUDE`]),
+//! robots outside the bounds or inside an obstacle or another robot are
+//! errors that name the file, line and column.
 
 pub mod error;
 pub mod load;

@@ -83,6 +83,11 @@ struct RawRobot {
     pose: [f64; 3],
 }
 
+/// Largest size of any number in a scene: coordinates and sizes in metres,
+/// angles in radians. A world a thousand kilometres across is far beyond any
+/// robot exercise, and the bound keeps every grid over the scene finite.
+pub const MAX_MAGNITUDE: f64 = 1.0e6;
+
 /// Default wall thickness, metres (the TRS house walls).
 pub const DEFAULT_WALL_THICKNESS: f64 = 0.1;
 /// Default time step, seconds (V-REP's default).
@@ -105,12 +110,17 @@ impl Ctx<'_> {
     }
 
     fn finite(&self, span: &Range<usize>, what: &str, values: &[f64]) -> Result<(), SceneError> {
-        if values.iter().all(|v| v.is_finite()) {
+        if values
+            .iter()
+            .all(|v| v.is_finite() && v.abs() <= MAX_MAGNITUDE)
+        {
             Ok(())
         } else {
             Err(self.err(
                 span.clone(),
-                format!("{what} must be a finite number (got {values:?})"),
+                format!(
+                    "{what} must be a finite number no larger than {MAX_MAGNITUDE:e} in size (got {values:?})"
+                ),
             ))
         }
     }

@@ -8,6 +8,9 @@ use crate::model::{Pose2, RobotModel, RobotSpec, Scene};
 /// (radius 0.353 m) plus a 0.05 m gap on each side fits twice in it.
 const LATTICE_SPACING: f64 = 0.81;
 
+/// Most points of the candidate lattice.
+const MAX_CANDIDATES: usize = 1 << 20;
+
 /// Clearance kept between a placed robot's bounding disc and any obstacle, metres.
 const OBSTACLE_GAP: f64 = 0.05;
 
@@ -16,8 +19,9 @@ impl Scene {
     ///
     /// New robots are named as V-REP names copies (`youBot#0`, `youBot#1`, …,
     /// skipping names in use). Their positions are points of a 0.81 m lattice
-    /// over the bounds whose footprint disc keeps 5 cm from every obstacle and
-    /// robot, taken in an order shuffled by `seed`; their yaws are seeded too.
+    /// (wider in huge worlds) over the bounds whose footprint disc keeps 5 cm
+    /// from every obstacle and robot, taken in an order shuffled by `seed`;
+    /// their yaws are seeded too.
     /// The same scene, `total` and `seed` always give the same robots. The
     /// added robots are appended to [`Scene::source`] too, so a record of
     /// the result replays; asking for fewer robots than the scene has drops
@@ -33,14 +37,17 @@ impl Scene {
         let mut rng = SplitMix64(seed ^ 0x5EED_0000_0B07);
         let mut candidates = Vec::new();
         let (min, max) = (scene.bounds.min, scene.bounds.max);
+        // Wider spacing in worlds so large that the lattice would pass MAX_CANDIDATES points.
+        let area = (max[0] - min[0]) * (max[1] - min[1]);
+        let spacing = LATTICE_SPACING.max((area / MAX_CANDIDATES as f64).sqrt());
         let mut y = min[1] + radius + OBSTACLE_GAP;
         while y <= max[1] - radius - OBSTACLE_GAP {
             let mut x = min[0] + radius + OBSTACLE_GAP;
             while x <= max[0] - radius - OBSTACLE_GAP {
                 candidates.push([x, y]);
-                x += LATTICE_SPACING;
+                x += spacing;
             }
-            y += LATTICE_SPACING;
+            y += spacing;
         }
         // Fisher–Yates with the seeded generator.
         for i in (1..candidates.len()).rev() {

@@ -67,6 +67,10 @@ fn negative_sizes_and_nan_are_rejected() {
     assert!(msg.contains("finite"), "{msg}");
     let (_, _, msg) = error_of("[[wall]]\npoints = [[0.0, 0.0], [1.0, 0.0]]\nthickness = -0.1\n");
     assert!(msg.contains("thickness must be positive"), "{msg}");
+    // Finite but absurd: a box a hundred thousand kilometres away.
+    let (line, _, msg) = error_of("[[box]]\ncenter = [1e8, 1.0]\nsize = [1.0, 1.0]\n");
+    assert_eq!(line, 4);
+    assert!(msg.contains("no larger than"), "{msg}");
 }
 
 #[test]

@@ -2,6 +2,9 @@
 
 use simx_scenes::Vec2;
 
+/// Most cells along either side of a [`SpatialGrid`].
+pub const MAX_AXIS_CELLS: usize = 2048;
+
 /// Items (by index) bucketed into square cells by their bounding boxes.
 #[derive(Debug, Clone)]
 pub struct SpatialGrid {
@@ -27,11 +30,15 @@ impl SpatialGrid {
             lo = [0.0, 0.0];
             hi = [1.0, 1.0];
         }
-        let area = ((hi[0] - lo[0]) * (hi[1] - lo[1])).max(1.0);
-        // About two items per cell, within sane limits.
+        let (width, height) = (hi[0] - lo[0], hi[1] - lo[1]);
+        let area = (width * height).max(1.0);
+        // About two items per cell, within sane limits, and never more than
+        // MAX_AXIS_CELLS cells a side however far apart the items are.
         let cell = (2.0 * area / boxes.len().max(1) as f64)
             .sqrt()
-            .clamp(0.5, 8.0);
+            .clamp(0.5, 8.0)
+            .max(width / MAX_AXIS_CELLS as f64)
+            .max(height / MAX_AXIS_CELLS as f64);
         let cols = (((hi[0] - lo[0]) / cell).ceil() as usize).max(1);
         let rows = (((hi[1] - lo[1]) / cell).ceil() as usize).max(1);
         let mut grid = SpatialGrid {
@@ -208,6 +215,23 @@ mod tests {
         }
         assert!(grid.cell_span(-1, 0).is_empty());
         assert!(grid.cell_span(0, 10_000).is_empty());
+    }
+
+    #[test]
+    fn far_apart_items_do_not_blow_up_the_grid() {
+        let boxes = [
+            ([-1e6, -1e6], [-1e6 + 0.1, -1e6 + 0.1]),
+            ([1e6, 5.0], [1e6 + 1.0, 6.0]),
+        ];
+        let grid = SpatialGrid::new(&boxes);
+        let (cols, rows) = grid.dims();
+        assert!(
+            cols <= MAX_AXIS_CELLS && rows <= MAX_AXIS_CELLS,
+            "{cols} x {rows}"
+        );
+        let mut found = Vec::new();
+        grid.query([1e6, 5.0], [1e6 + 1.0, 6.0], |k| found.push(k));
+        assert!(found.contains(&1));
     }
 
     #[test]
