@@ -188,10 +188,33 @@ fn record_then_replay_reproduces_every_digest() {
     assert_eq!(replay(&file).unwrap(), ReplayOutcome::Ok { steps: 120 });
     assert_eq!(digests.len(), 120);
     // A corrupted record is reported, not replayed.
-    let mut bytes = std::fs::read(&file).unwrap();
-    let n = bytes.len();
-    bytes.truncate(n - 3);
+    let good = std::fs::read(&file).unwrap();
+    let mut bytes = good.clone();
+    bytes.truncate(good.len() - 3);
     std::fs::write(&file, &bytes).unwrap();
     assert!(replay(&file).is_err());
+    // Seeded bit flips anywhere (header, scene text, commands, digests):
+    // never a panic; mostly an error or a divergence.
+    let mut x: u64 = 0x5EED;
+    let (mut errors, mut diverged) = (0, 0);
+    for _ in 0..200 {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        let mut bytes = good.clone();
+        let at = (x % good.len() as u64) as usize;
+        bytes[at] ^= 1 << (x >> 60);
+        std::fs::write(&file, &bytes).unwrap();
+        match replay(&file) {
+            Err(_) => errors += 1,
+            Ok(ReplayOutcome::Diverged { .. }) => diverged += 1,
+            // A flip that leaves the run unchanged (a log name, a scene comment) may replay.
+            Ok(ReplayOutcome::Ok { .. }) => {}
+        }
+    }
+    assert!(
+        errors + diverged > 100,
+        "{errors} errors, {diverged} divergences"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
