@@ -349,6 +349,15 @@ impl Simx {
                 let t = reply.header.sim_time_ms;
                 self.last_header = Some(reply.header);
                 if let Some(keys) = self.sent.remove(&reply.seq) {
+                    if keys.len() != reply.results.len() {
+                        self.mark_lost(format!(
+                            "the server broke the protocol: {} results for the {} commands of request {}",
+                            reply.results.len(),
+                            keys.len(),
+                            reply.seq
+                        ));
+                        return None;
+                    }
                     for ((key, mode), result) in keys.into_iter().zip(reply.results) {
                         match mode {
                             WireMode::Discontinue => {
@@ -566,14 +575,14 @@ impl Simx {
     pub fn get_object_handle(&mut self, name: &str, mode: OpMode) -> (ReturnCode, i32) {
         match self.call(Call::GetObjectHandle { name: name.into() }, mode) {
             (rc, Some(Value::Handle(h))) => (rc, h),
-            (rc, _) => (rc, 0),
+            (rc, _) => (wrong_kind(rc, mode), 0),
         }
     }
 
     fn vec3(&mut self, call: Call, mode: OpMode) -> (ReturnCode, [f64; 3]) {
         match self.call(call, mode) {
             (rc, Some(Value::Vec3(v))) => (rc, v),
-            (rc, _) => (rc, [0.0; 3]),
+            (rc, _) => (wrong_kind(rc, mode), [0.0; 3]),
         }
     }
 
@@ -624,7 +633,7 @@ impl Simx {
     pub fn get_joint_position(&mut self, joint: i32, mode: OpMode) -> (ReturnCode, f64) {
         match self.call(Call::GetJointPosition { joint }, mode) {
             (rc, Some(Value::Float(v))) => (rc, v),
-            (rc, _) => (rc, 0.0),
+            (rc, _) => (wrong_kind(rc, mode), 0.0),
         }
     }
 
@@ -640,7 +649,7 @@ impl Simx {
                 let sizes = packets.iter().map(|p| p.len() as i32).collect();
                 (rc, detection, packets.concat(), sizes)
             }
-            (rc, _) => (rc, false, Vec::new(), Vec::new()),
+            (rc, _) => (wrong_kind(rc, mode), false, Vec::new(), Vec::new()),
         }
     }
 
@@ -648,7 +657,7 @@ impl Simx {
     pub fn read_hokuyo(&mut self, sensor: i32, mode: OpMode) -> (ReturnCode, Option<HokuyoScan>) {
         match self.call(Call::ReadHokuyo { sensor }, mode) {
             (rc, Some(Value::Hokuyo(s))) => (rc, Some(s)),
-            (rc, _) => (rc, None),
+            (rc, _) => (wrong_kind(rc, mode), None),
         }
     }
 
@@ -656,7 +665,7 @@ impl Simx {
     pub fn get_integer_signal(&mut self, name: &str, mode: OpMode) -> (ReturnCode, i32) {
         match self.call(Call::GetIntegerSignal { name: name.into() }, mode) {
             (rc, Some(Value::Int(v))) => (rc, v),
-            (rc, _) => (rc, 0),
+            (rc, _) => (wrong_kind(rc, mode), 0),
         }
     }
 
@@ -682,7 +691,7 @@ impl Simx {
     pub fn get_float_signal(&mut self, name: &str, mode: OpMode) -> (ReturnCode, f64) {
         match self.call(Call::GetFloatSignal { name: name.into() }, mode) {
             (rc, Some(Value::Float(v))) => (rc, v),
-            (rc, _) => (rc, 0.0),
+            (rc, _) => (wrong_kind(rc, mode), 0.0),
         }
     }
 
@@ -708,7 +717,7 @@ impl Simx {
     pub fn get_string_signal(&mut self, name: &str, mode: OpMode) -> (ReturnCode, Vec<u8>) {
         match self.call(Call::GetStringSignal { name: name.into() }, mode) {
             (rc, Some(Value::Bytes(v))) => (rc, v),
-            (rc, _) => (rc, Vec::new()),
+            (rc, _) => (wrong_kind(rc, mode), Vec::new()),
         }
     }
 
@@ -777,7 +786,7 @@ impl Simx {
     pub fn get_digest(&mut self, mode: OpMode) -> (ReturnCode, u64, u64) {
         match self.call(Call::GetDigest, mode) {
             (rc, Some(Value::Digest { step, digest })) => (rc, step, digest),
-            (rc, _) => (rc, 0, 0),
+            (rc, _) => (wrong_kind(rc, mode), 0, 0),
         }
     }
 
@@ -785,7 +794,7 @@ impl Simx {
     pub fn get_collision_count(&mut self, robot: i32) -> (ReturnCode, i32) {
         match self.call(Call::GetCollisionCount { robot }, OpMode::OneshotWait) {
             (rc, Some(Value::Int(n))) => (rc, n),
-            (rc, _) => (rc, 0),
+            (rc, _) => (wrong_kind(rc, OpMode::OneshotWait), 0),
         }
     }
 
@@ -804,5 +813,17 @@ impl Simx {
 impl Drop for Simx {
     fn drop(&mut self) {
         self.finish();
+    }
+}
+
+/// The code of a typed call in `mode` whose value is missing or of another
+/// kind than the call returns: unchanged if it already says why, or if the
+/// mode returns no value (discontinue, remove); if the server said "ok",
+/// its reply broke the protocol: V-REP's local-error bit.
+fn wrong_kind(rc: ReturnCode, mode: OpMode) -> ReturnCode {
+    if rc.is_ok() && !matches!(mode, OpMode::Discontinue | OpMode::Remove) {
+        ReturnCode::LOCAL_ERROR
+    } else {
+        rc
     }
 }

@@ -369,3 +369,78 @@ fn pipelined_requests_are_answered_in_order_then_a_bad_frame_ends_cleanly() {
         "{last:?}"
     );
 }
+
+#[test]
+fn a_lying_server_gives_error_codes_not_panics() {
+    use simx_protocol::{CallResult, Reply, ReplyHeader, Value};
+    // One fake server; each connection gets a different bad answer to its first request.
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let addr = listener.local_addr().unwrap();
+    let header = ReplyHeader {
+        step: 0,
+        sim_time_ms: 0,
+        server_state: 1,
+        digest: 0,
+    };
+    let answers: Vec<Vec<u8>> = vec![
+        // Bytes that are no frame at all.
+        vec![
+            9, 0, 0, 0, 0xde, 0xad, 0xbe, 0xef, 0xff, 0xff, 0xff, 0xff, 0xff,
+        ],
+        // A reply to a request never made.
+        encode_frame(&ServerFrame::Reply(Reply {
+            seq: 999_999,
+            header,
+            results: vec![CallResult::Ok(Value::None)],
+            streams: vec![],
+        }))
+        .unwrap(),
+        // Too many results, of the wrong kind.
+        encode_frame(&ServerFrame::Reply(Reply {
+            seq: 1,
+            header,
+            results: vec![CallResult::Ok(Value::Bytes(vec![1, 2])); 5],
+            streams: vec![],
+        }))
+        .unwrap(),
+        // A frame the client never expects after the handshake.
+        encode_frame(&ServerFrame::Welcome {
+            version: 2,
+            client_id: 7,
+            scene: "again".into(),
+            time_step: 0.05,
+        })
+        .unwrap(),
+        // A length prefix promising more than the limit.
+        u32::MAX.to_le_bytes().to_vec(),
+    ];
+    let n = answers.len();
+    let fake = std::thread::spawn(move || {
+        for answer in answers {
+            let (mut s, _) = listener.accept().unwrap();
+            let _hello: ClientFrame = simx_protocol::read_frame(&mut s).unwrap().unwrap();
+            let welcome = ServerFrame::Welcome {
+                version: simx_protocol::PROTOCOL_VERSION,
+                client_id: 1,
+                scene: "liar".into(),
+                time_step: 0.05,
+            };
+            s.write_all(&encode_frame(&welcome).unwrap()).unwrap();
+            let _request: Option<ClientFrame> = simx_protocol::read_frame(&mut s).ok().flatten();
+            let _ = s.write_all(&answer);
+            // Keep the connection open until the client hangs up.
+            let mut sink = [0u8; 1024];
+            while matches!(s.read(&mut sink), Ok(k) if k > 0) {}
+        }
+    });
+    for k in 0..n {
+        let mut c = Simx::start(&addr.to_string(), false, Duration::from_millis(500), "t").unwrap();
+        let (rc, p) = c.get_object_position(3, -1, OpMode::OneshotWait);
+        assert!(!rc.is_ok(), "answer {k}: {rc:?}");
+        assert_eq!(p, [0.0; 3], "answer {k}");
+        // Whatever happened, later calls fail cleanly too.
+        assert!(!c.get_ping_time().0.is_ok(), "answer {k}");
+        c.finish();
+    }
+    fake.join().unwrap();
+}
