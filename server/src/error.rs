@@ -51,6 +51,10 @@ pub enum Error {
     /// The call is not allowed in the current state.
     #[error("{0}")]
     NotAllowed(String),
+    /// The call would pass a limit that keeps one client from exhausting
+    /// the server's memory (signal storage, streams, reply size).
+    #[error("{0}")]
+    Limit(String),
     /// A scene could not be loaded.
     #[error(transparent)]
     Scene(#[from] simx_scenes::SceneError),

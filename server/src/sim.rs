@@ -318,12 +318,28 @@ impl Sim {
         }
         let mut results = Vec::with_capacity(request.commands.len());
         let mut trigger_index = None;
+        let mut budget = REPLY_BUDGET;
         for (i, cmd) in request.commands.iter().enumerate() {
+            if budget == 0 {
+                // The reply is full: the rest of the request is refused, not run.
+                results.push(CallResult::Err(reply_full()));
+                continue;
+            }
             let (res, trig) = self.execute(client, cmd);
             if trig {
                 trigger_index = Some(i);
             }
-            results.push(res);
+            // Only getters return large values, so dropping one undoes nothing.
+            match budget.checked_sub(result_size(&res)) {
+                Some(left) => {
+                    budget = left;
+                    results.push(res);
+                }
+                None => {
+                    budget = 0;
+                    results.push(CallResult::Err(reply_full()));
+                }
+            }
         }
         if let Some(trigger_index) = trigger_index {
             if let Some(state) = self.clients.get_mut(&client) {
@@ -360,6 +376,14 @@ impl Sim {
                 if let Some(c) = self.clients.get_mut(&client) {
                     let key = cmd.call.key();
                     c.streams.retain(|s| s.key() != key);
+                    if c.streams.len() >= MAX_STREAMS {
+                        return (
+                            CallResult::Err(format!(
+                                "a client may stream at most {MAX_STREAMS} values: discontinue some first"
+                            )),
+                            false,
+                        );
+                    }
                     c.streams.push(cmd.call.clone());
                 }
             }
@@ -405,6 +429,43 @@ impl Sim {
             })?;
         }
         Ok(Value::None)
+    }
+
+    /// Refuse a signal set that would pass [`MAX_SIGNALS`] signals or
+    /// [`MAX_SIGNAL_BYTES`] of names and string values in all. `value_len`
+    /// is the new value's size in bytes (0 for numbers); `old_len` the size
+    /// of the value it replaces, `None` for a new signal.
+    fn check_signal_room(
+        &self,
+        name: &str,
+        value_len: usize,
+        old_len: Option<usize>,
+    ) -> Result<()> {
+        let s = &self.world.signals;
+        let count = s.ints.len() + s.floats.len() + s.strings.len();
+        if old_len.is_none() && count >= MAX_SIGNALS {
+            return Err(Error::Limit(format!(
+                "the server holds at most {MAX_SIGNALS} signals: clear some first"
+            )));
+        }
+        let names: usize = s
+            .ints
+            .keys()
+            .chain(s.floats.keys())
+            .chain(s.strings.keys())
+            .map(String::len)
+            .sum();
+        let values: usize = s.strings.values().map(Vec::len).sum();
+        let after = match old_len {
+            Some(old) => names + values - old + value_len,
+            None => names + values + name.len() + value_len,
+        };
+        if after > MAX_SIGNAL_BYTES {
+            return Err(Error::Limit(format!(
+                "signals would take {after} bytes, more than the server's {MAX_SIGNAL_BYTES}: clear some first"
+            )));
+        }
+        Ok(())
     }
 
     fn check_claim(&self, client: u32, handle: i32) -> Result<()> {
@@ -493,13 +554,15 @@ impl Sim {
                 })?)
             }
             Call::SetIntegerSignal { name, value } => {
+                let old = self.world.signals.ints.contains_key(name).then_some(0);
+                self.check_signal_room(name, 0, old)?;
                 return self.apply(
                     client,
                     WorldCommand::SetIntSignal {
                         name: name.clone(),
                         value: *value,
                     },
-                )
+                );
             }
             Call::ClearIntegerSignal { name } => {
                 return self.apply(client, WorldCommand::ClearIntSignal { name: name.clone() })
@@ -511,6 +574,8 @@ impl Sim {
                         value: *value,
                     });
                 }
+                let old = self.world.signals.floats.contains_key(name).then_some(0);
+                self.check_signal_room(name, 0, old)?;
                 return self.apply(
                     client,
                     WorldCommand::SetFloatSignal {
@@ -526,13 +591,15 @@ impl Sim {
                 )
             }
             Call::SetStringSignal { name, value } => {
+                let old = self.world.signals.strings.get(name).map(Vec::len);
+                self.check_signal_room(name, value.len(), old)?;
                 return self.apply(
                     client,
                     WorldCommand::SetStringSignal {
                         name: name.clone(),
                         value: value.clone(),
                     },
-                )
+                );
             }
             Call::ClearStringSignal { name } => {
                 return self.apply(
@@ -626,14 +693,22 @@ impl Sim {
         let header = self.header();
         let now = (self.epoch, self.world.steps());
         let mut streams = Vec::new();
+        let mut budget = REPLY_BUDGET.saturating_sub(results.iter().map(result_size).sum());
         if let Some(c) = self.clients.get(&client) {
             if c.streams_sent_step != Some(now) && !c.streams.is_empty() {
                 let calls = c.streams.clone();
                 for call in calls {
-                    let res = match self.call(client, &call) {
+                    let mut res = match self.call(client, &call) {
                         Ok(v) => CallResult::Ok(v),
                         Err(e) => CallResult::Err(e.to_string()),
                     };
+                    match budget.checked_sub(result_size(&res)) {
+                        Some(left) => budget = left,
+                        None => {
+                            budget = 0;
+                            res = CallResult::Err(reply_full());
+                        }
+                    }
                     streams.push((call, res));
                 }
             }
@@ -784,5 +859,34 @@ fn vision_packets(points: &[[f64; 4]], range: f64) -> Value {
     Value::Vision {
         detection,
         packets: vec![first, second],
+    }
+}
+
+/// Most signals (of all three kinds together) the server holds.
+pub const MAX_SIGNALS: usize = 65_536;
+/// Most bytes of signal names and string values the server holds, 64 MiB.
+pub const MAX_SIGNAL_BYTES: usize = 64 << 20;
+/// Most values one client may stream.
+pub const MAX_STREAMS: usize = 1024;
+/// Most bytes of values in one reply: the frame limit less room for the rest.
+const REPLY_BUDGET: usize = simx_protocol::MAX_FRAME_LEN as usize - (1 << 20);
+
+fn reply_full() -> String {
+    format!(
+        "the reply would pass {} MiB: ask for less in one request",
+        REPLY_BUDGET >> 20
+    )
+}
+
+/// An upper estimate of the encoded size of a result, bytes.
+fn result_size(result: &CallResult) -> usize {
+    16 + match result {
+        CallResult::Err(why) => why.len(),
+        CallResult::Ok(Value::Bytes(b)) => b.len(),
+        CallResult::Ok(Value::Vision { packets, .. }) => {
+            packets.iter().map(|p| 8 + 4 * p.len()).sum::<usize>()
+        }
+        CallResult::Ok(Value::Hokuyo(scan)) => 64 + 8 * scan.ranges.len() + 16 * scan.points.len(),
+        CallResult::Ok(_) => 32,
     }
 }

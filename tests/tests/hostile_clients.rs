@@ -8,7 +8,8 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use simx_client::{OpMode, ReturnCode};
 use simx_protocol::{
-    encode_frame, read_frame, Call, ClientFrame, Command, Request, ServerFrame, WireMode,
+    encode_frame, read_frame, Call, CallResult, ClientFrame, Command, Request, ServerFrame, Value,
+    WireMode,
 };
 use simx_tests::{connect, raw_connect, spawn_server};
 
@@ -220,4 +221,89 @@ fn hostile_clients_are_answered_and_cannot_move_a_claimed_robot() {
     // The robot did move: the comparison means something.
     let (a, b) = (quiet[0], quiet[quiet.len() - 1]);
     assert!((a[0] - b[0]).hypot(a[1] - b[1]) > 0.1, "{a:?} {b:?}");
+}
+
+/// Send one request of `calls` (all in `mode`) and return its results.
+fn ask(s: &mut std::net::TcpStream, seq: u64, calls: Vec<Call>, mode: WireMode) -> Vec<CallResult> {
+    let commands = calls
+        .into_iter()
+        .map(|call| Command { call, mode })
+        .collect();
+    let frame = ClientFrame::Request(Request { seq, commands });
+    s.write_all(&encode_frame(&frame).unwrap()).unwrap();
+    match read_frame::<ServerFrame, _>(s) {
+        Ok(Some(ServerFrame::Reply(reply))) => {
+            assert_eq!(reply.seq, seq);
+            reply.results
+        }
+        other => panic!("request {seq}: {other:?}"),
+    }
+}
+
+fn refusal(r: &CallResult) -> &str {
+    match r {
+        CallResult::Err(why) => why,
+        CallResult::Ok(v) => panic!("expected a refusal, got {v:?}"),
+    }
+}
+
+#[test]
+fn memory_floods_are_refused_with_reasons() {
+    let server = spawn_server("empty_room");
+    let mut bystander = connect(&server, "bystander");
+    let mut s = raw_connect(&server, "flood");
+    let big = vec![7u8; 10 << 20];
+    let set = |name: &str, value: &Vec<u8>| Call::SetStringSignal {
+        name: name.into(),
+        value: value.clone(),
+    };
+    let r = ask(&mut s, 1, vec![set("big", &big)], WireMode::Once);
+    assert!(matches!(r[0], CallResult::Ok(_)), "{r:?}");
+
+    // Forty copies of a 10 MiB value in one reply: the first fits, the rest are refused.
+    let get = Call::GetStringSignal { name: "big".into() };
+    let r = ask(&mut s, 2, vec![get; 40], WireMode::Once);
+    assert_eq!(r.len(), 40);
+    assert!(matches!(&r[0], CallResult::Ok(Value::Bytes(b)) if b.len() == 10 << 20));
+    for x in &r[1..] {
+        assert!(refusal(x).contains("MiB"), "{x:?}");
+    }
+
+    // Signal storage stops at 64 MiB: the big one and five more 9 MiB ones fit, not a sixth.
+    let nine = vec![1u8; 9 << 20];
+    let mut refused_at = None;
+    for k in 0..8 {
+        let r = ask(
+            &mut s,
+            10 + k,
+            vec![set(&format!("s{k}"), &nine)],
+            WireMode::Once,
+        );
+        if let CallResult::Err(why) = &r[0] {
+            assert!(why.contains("more than the server's"), "{why}");
+            refused_at = Some(k);
+            break;
+        }
+    }
+    assert_eq!(refused_at, Some(5));
+    // Replacing a value with a smaller one is always allowed.
+    let r = ask(&mut s, 30, vec![set("big", &vec![0u8; 3])], WireMode::Once);
+    assert!(matches!(r[0], CallResult::Ok(_)), "{r:?}");
+
+    // At most 1024 streams per client.
+    let streams: Vec<Call> = (0..1100)
+        .map(|k| Call::GetIntegerSignal {
+            name: format!("n{k}"),
+        })
+        .collect();
+    let r = ask(&mut s, 31, streams, WireMode::Stream);
+    assert!(!refusal(&r[1023]).contains("at most"), "{:?}", r[1023]);
+    assert!(refusal(&r[1024]).contains("at most 1024"), "{:?}", r[1024]);
+
+    // Nobody else noticed.
+    assert_eq!(bystander.get_ping_time().0, ReturnCode::OK);
+    assert_eq!(
+        bystander.get_string_signal("big", OpMode::OneshotWait),
+        (ReturnCode::OK, vec![0u8; 3])
+    );
 }
