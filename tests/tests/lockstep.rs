@@ -203,7 +203,7 @@ fn record_then_replay_reproduces_every_digest() {
         x ^= x << 17;
         let mut bytes = good.clone();
         let at = (x % good.len() as u64) as usize;
-        bytes[at] ^= 1 << (x >> 60);
+        bytes[at] ^= 1u8 << (x >> 61);
         std::fs::write(&file, &bytes).unwrap();
         match replay(&file) {
             Err(_) => errors += 1,
