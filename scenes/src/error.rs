@@ -65,3 +65,26 @@ pub enum SceneError {
         fits: usize,
     },
 }
+
+impl SceneError {
+    /// Where in a scene text the error is and what is wrong there, as
+    /// `(file, line, column, message)` (1-based line and column); `None`
+    /// for errors that point into no text (a missing file, an unknown name).
+    pub fn location(&self) -> Option<(&str, usize, usize, &str)> {
+        match self {
+            SceneError::Syntax {
+                file,
+                line,
+                column,
+                message,
+            }
+            | SceneError::Invalid {
+                file,
+                line,
+                column,
+                message,
+            } => Some((file, *line, *column, message)),
+            _ => None,
+        }
+    }
+}

@@ -6,24 +6,12 @@ const HEADER: &str = "[world]\nmin = [-5.0, -5.0]\nmax = [5.0, 5.0]\n";
 
 fn error_of(body: &str) -> (usize, usize, String) {
     let text = format!("{HEADER}{body}");
-    match parse_scene(&text, "bad.toml") {
-        Err(SceneError::Syntax {
-            file,
-            line,
-            column,
-            message,
-        })
-        | Err(SceneError::Invalid {
-            file,
-            line,
-            column,
-            message,
-        }) => {
-            assert_eq!(file, "bad.toml");
-            (line, column, message)
-        }
-        other => panic!("expected a located error, got {other:?}"),
-    }
+    let err = parse_scene(&text, "bad.toml").expect_err("a bad scene");
+    let (file, line, column, message) = err
+        .location()
+        .unwrap_or_else(|| panic!("expected a located error, got {err:?}"));
+    assert_eq!(file, "bad.toml");
+    (line, column, message.to_string())
 }
 
 #[test]

@@ -4,43 +4,41 @@
 
 use std::sync::Arc;
 
-use simx_scenes::{parse_scene, GridSpec, GroundTruth, SceneError, BUILTIN_SCENES};
+use rand_chacha::rand_core::{RngCore, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use simx_scenes::{parse_scene, GridSpec, GroundTruth, BUILTIN_SCENES};
 use simx_server::world::{World, HOKUYO_SIGNAL};
 
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
-    }
+/// A uniform index below `n` (0 if `n` is 0).
+fn below(r: &mut ChaCha8Rng, n: usize) -> usize {
+    (r.next_u64() % n.max(1) as u64) as usize
 }
 
 /// One random edit of `text`: a character deleted or inserted, a number
 /// replaced by an absurd one, a line deleted or doubled, or the text cut short.
-fn mutate(text: &str, r: &mut Rng) -> String {
+fn mutate(text: &str, r: &mut ChaCha8Rng) -> String {
+    if text.is_empty() {
+        return String::new();
+    }
     let mut chars: Vec<char> = text.chars().collect();
-    match r.next() % 6 {
+    match r.next_u64() % 6 {
         0 => {
-            chars.remove(r.below(chars.len()));
+            chars.remove(below(r, chars.len()));
         }
         1 => {
             let inserts = [
                 '[', ']', '{', '}', '=', ',', '.', '"', '#', '\n', '-', '7', 'x',
             ];
-            let c = inserts[r.below(inserts.len())];
-            chars.insert(r.below(chars.len() + 1), c);
+            let c = inserts[below(r, inserts.len())];
+            chars.insert(below(r, chars.len() + 1), c);
         }
         2 => {
             // A number literal: a run of digits (with its sign, point, exponent).
             let digits: Vec<usize> = (0..chars.len())
                 .filter(|&i| chars[i].is_ascii_digit())
                 .collect();
-            if let Some(&at) = digits.get(r.below(digits.len())) {
+            if let Some(&at) = digits.get(below(r, digits.len())) {
                 let num = |c: char| c.is_ascii_digit() || matches!(c, '.' | '-' | '+' | 'e');
                 let mut a = at;
                 while a > 0 && num(chars[a - 1]) {
@@ -64,16 +62,16 @@ fn mutate(text: &str, r: &mut Rng) -> String {
                     "99999999999999999999",
                     "1e6",
                 ];
-                let with = absurd[r.below(absurd.len())];
+                let with = absurd[below(r, absurd.len())];
                 chars.splice(a..b, with.chars());
             }
         }
         3 | 4 => {
             let lines: Vec<&str> = text.lines().collect();
-            let k = r.below(lines.len());
+            let k = below(r, lines.len());
             let mut out: Vec<&str> = Vec::new();
             for (i, l) in lines.iter().enumerate() {
-                if i != k || r.next() % 2 == 0 {
+                if i != k || r.next_u64() % 2 == 0 {
                     out.push(l);
                 }
                 if i == k {
@@ -82,19 +80,19 @@ fn mutate(text: &str, r: &mut Rng) -> String {
             }
             return out.join("\n");
         }
-        _ => chars.truncate(r.below(chars.len())),
+        _ => chars.truncate(below(r, chars.len())),
     }
     chars.into_iter().collect()
 }
 
 #[test]
 fn mutated_scenes_load_and_run_or_fail_with_a_located_error() {
-    let mut r = Rng(0xC0FF_EE00_1234_5678);
+    let mut r = ChaCha8Rng::seed_from_u64(0xC0FF_EE00_1234_5678);
     let (mut loaded, mut refused) = (0, 0);
     for (name, text) in BUILTIN_SCENES {
         for _ in 0..400 {
             let mut bad = mutate(text, &mut r);
-            if r.next() % 3 == 0 {
+            if r.next_u64() % 3 == 0 {
                 bad = mutate(&bad, &mut r);
             }
             match parse_scene(&bad, "mutated.toml") {
@@ -108,18 +106,10 @@ fn mutated_scenes_load_and_run_or_fail_with_a_located_error() {
                     }
                     assert_eq!(world.steps(), 3);
                 }
-                Err(SceneError::Syntax {
-                    file,
-                    line,
-                    column,
-                    message,
-                })
-                | Err(SceneError::Invalid {
-                    file,
-                    line,
-                    column,
-                    message,
-                }) => {
+                Err(e) => {
+                    let (file, line, column, message) = e
+                        .location()
+                        .unwrap_or_else(|| panic!("{name}: an error without a place: {e}\n{bad}"));
                     refused += 1;
                     let lines = bad.lines().count().max(1);
                     assert_eq!(file, "mutated.toml");
@@ -129,7 +119,6 @@ fn mutated_scenes_load_and_run_or_fail_with_a_located_error() {
                     );
                     assert!(!message.is_empty());
                 }
-                Err(e) => panic!("{name}: an error without a place: {e}\n{bad}"),
             }
         }
     }

@@ -6,6 +6,8 @@
 use std::io::Write;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
+use rand_chacha::rand_core::{RngCore, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use simx_client::{OpMode, ReturnCode};
 use simx_protocol::{
     encode_frame, read_frame, Call, CallResult, ClientFrame, Command, Request, ServerFrame, Value,
@@ -13,93 +15,87 @@ use simx_protocol::{
 };
 use simx_tests::{connect, raw_connect, spawn_server};
 
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0
-    }
-    fn pick<T: Clone>(&mut self, items: &[T]) -> T {
-        items[(self.next() % items.len() as u64) as usize].clone()
-    }
-    /// A handle: mostly near the real ones (0 to a few dozen), sometimes anything.
-    fn handle(&mut self) -> i32 {
-        if self.next() % 4 == 0 {
-            self.next() as i32
-        } else {
-            (self.next() % 80) as i32 - 5
-        }
-    }
-    fn value(&mut self) -> f64 {
-        let specials = [
-            f64::NAN,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            1e308,
-            -1e308,
-            -0.0,
-            5e-324,
-        ];
-        if self.next() % 2 == 0 {
-            self.pick(&specials)
-        } else {
-            (self.next() % 2001) as f64 / 10.0 - 100.0
-        }
-    }
-    fn name(&mut self) -> String {
-        let names = [
-            String::new(),
-            "/".into(),
-            "#".into(),
-            "youBot".into(),
-            "youBot#99".into(),
-            "rollingJoint_fl#-1".into(),
-            "fastHokuyo_sensor1#0".into(),
-            "\u{fffd}\u{0}ünïcode".into(),
-            "x".repeat(10_000),
-        ];
-        self.pick(&names)
+fn pick<T: Clone>(r: &mut ChaCha8Rng, items: &[T]) -> T {
+    items[(r.next_u64() % items.len() as u64) as usize].clone()
+}
+
+/// A handle: mostly near the real ones (0 to a few dozen), sometimes anything.
+fn handle(r: &mut ChaCha8Rng) -> i32 {
+    if r.next_u64() % 4 == 0 {
+        r.next_u64() as i32
+    } else {
+        (r.next_u64() % 80) as i32 - 5
     }
 }
 
-fn hostile_call(r: &mut Rng) -> Call {
-    match r.next() % 16 {
-        0 => Call::GetObjectHandle { name: r.name() },
+fn value(r: &mut ChaCha8Rng) -> f64 {
+    let specials = [
+        f64::NAN,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        1e308,
+        -1e308,
+        -0.0,
+        5e-324,
+    ];
+    if r.next_u64() % 2 == 0 {
+        pick(r, &specials)
+    } else {
+        (r.next_u64() % 2001) as f64 / 10.0 - 100.0
+    }
+}
+
+fn name(r: &mut ChaCha8Rng) -> String {
+    let names = [
+        String::new(),
+        "/".into(),
+        "#".into(),
+        "youBot".into(),
+        "youBot#99".into(),
+        "rollingJoint_fl#-1".into(),
+        "fastHokuyo_sensor1#0".into(),
+        "\u{fffd}\u{0}ünïcode".into(),
+        "x".repeat(10_000),
+    ];
+    pick(r, &names)
+}
+
+fn hostile_call(r: &mut ChaCha8Rng) -> Call {
+    match r.next_u64() % 16 {
+        0 => Call::GetObjectHandle { name: name(r) },
         1 => Call::GetObjectPosition {
-            object: r.handle(),
-            relative_to: r.handle(),
+            object: handle(r),
+            relative_to: handle(r),
         },
         2 => Call::GetObjectOrientation {
-            object: r.handle(),
-            relative_to: r.handle(),
+            object: handle(r),
+            relative_to: handle(r),
         },
         3 => Call::SetJointTargetVelocity {
-            joint: r.handle(),
-            velocity: r.value(),
+            joint: handle(r),
+            velocity: value(r),
         },
-        4 => Call::GetJointPosition { joint: r.handle() },
-        5 => Call::ReadVisionSensor { sensor: r.handle() },
-        6 => Call::ReadHokuyo { sensor: r.handle() },
+        4 => Call::GetJointPosition { joint: handle(r) },
+        5 => Call::ReadVisionSensor { sensor: handle(r) },
+        6 => Call::ReadHokuyo { sensor: handle(r) },
         // Not the Hokuyo's switch (its name is not among these): that one is the lockstep client's.
         7 => Call::SetIntegerSignal {
-            name: r.name(),
-            value: r.next() as i32,
+            name: name(r),
+            value: r.next_u64() as i32,
         },
         8 => Call::SetFloatSignal {
-            name: r.name(),
-            value: r.value(),
+            name: name(r),
+            value: value(r),
         },
         9 => Call::SetStringSignal {
-            name: r.name(),
-            value: vec![0xAB; if r.next() % 8 == 0 { 1 << 20 } else { 3 }],
+            name: name(r),
+            value: vec![0xAB; if r.next_u64() % 8 == 0 { 1 << 20 } else { 3 }],
         },
-        10 => Call::GetStringSignal { name: r.name() },
-        11 => Call::ClearIntegerSignal { name: r.name() },
-        12 => Call::ClaimRobot { robot: r.handle() },
-        13 => Call::ReleaseRobot { robot: r.handle() },
-        14 => Call::GetCollisionCount { robot: r.handle() },
+        10 => Call::GetStringSignal { name: name(r) },
+        11 => Call::ClearIntegerSignal { name: name(r) },
+        12 => Call::ClaimRobot { robot: handle(r) },
+        13 => Call::ReleaseRobot { robot: handle(r) },
+        14 => Call::GetCollisionCount { robot: handle(r) },
         _ => Call::GetDigest,
     }
 }
@@ -113,18 +109,18 @@ fn harass(
     stop: &AtomicBool,
 ) -> usize {
     let mut s = raw_connect(server, &format!("hostile{seed}"));
-    let mut r = Rng(0x9E37_79B9_7F4A_7C15 ^ seed);
+    let mut r = ChaCha8Rng::seed_from_u64(seed);
     let modes = [WireMode::Once, WireMode::Stream, WireMode::Discontinue];
     let mut count = 0;
     for seq in 1.. {
         if stop.load(Ordering::Relaxed) {
             break;
         }
-        let n = 1 + (r.next() % 6) as usize;
+        let n = 1 + (r.next_u64() % 6) as usize;
         let commands: Vec<Command> = (0..n)
             .map(|_| Command {
                 call: hostile_call(&mut r),
-                mode: r.pick(&modes),
+                mode: pick(&mut r, &modes),
             })
             .collect();
         let frame = ClientFrame::Request(Request { seq, commands });
