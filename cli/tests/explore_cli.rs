@@ -182,3 +182,61 @@ fn help_describes_every_flag_of_the_usage_line() {
         "{err}"
     );
 }
+
+/// Three `simx-explore --connect` processes against one server that holds
+/// its first step for all three: the multi-process set-up the README shows.
+/// Returns each robot's summary.
+fn three_processes() -> Vec<Value> {
+    use std::sync::Arc;
+    let scene = Arc::new(simx_scenes::builtin("multi_robot").unwrap());
+    let mut config = simx_server::ServerConfig::new(scene);
+    config.sim.pacing = simx_server::Pacing::Sync;
+    config.sim.sync_clients = 3;
+    let server = simx_server::EmbeddedServer::start(config).unwrap();
+    let addr = server.addr().to_string();
+    let children: Vec<_> = ["youBot", "youBot#0", "youBot#1"]
+        .iter()
+        .map(|robot| {
+            let dir = out_dir(&format!("proc_{}", robot.replace('#', "_")));
+            let child = Command::new(env!("CARGO_BIN_EXE_simx-explore"))
+                .args([
+                    "--connect",
+                    &addr,
+                    "--scene",
+                    "multi_robot",
+                    "--robot",
+                    robot,
+                    "--json",
+                ])
+                .arg("--out")
+                .arg(&dir)
+                .stdout(std::process::Stdio::piped())
+                .stderr(std::process::Stdio::null())
+                .spawn()
+                .expect("simx-explore starts");
+            (child, dir)
+        })
+        .collect();
+    children
+        .into_iter()
+        .map(|(child, dir)| {
+            let out = child.wait_with_output().unwrap();
+            assert_eq!(out.status.code(), Some(0));
+            let _ = std::fs::remove_dir_all(&dir);
+            let stdout = String::from_utf8_lossy(&out.stdout);
+            serde_json::from_str(stdout.lines().last().expect("a summary line")).unwrap()
+        })
+        .collect()
+}
+
+#[test]
+fn three_separate_explorer_processes_share_a_server_deterministically() {
+    let a = three_processes();
+    let b = three_processes();
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!(x["collisions"], 0, "{x}");
+        let own = x["coverage"].as_f64().unwrap();
+        assert!(own > 0.1, "{x}");
+        assert_eq!(x["map_digest"], y["map_digest"], "{x}\n{y}");
+    }
+}
