@@ -417,7 +417,7 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
     let finished = 'run: loop {
         if simx.get_connection_id() == -1 {
             return Err(ClientError::Disconnected(
-                simx.lost_reason().unwrap_or("lost").to_string(),
+                simx.lost_reason().unwrap_or_else(|| "lost".into()),
             ));
         }
         // Simulation time, seconds: the steps taken so far.
@@ -767,7 +767,7 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
         let rc = simx.synchronous_trigger();
         if simx.get_connection_id() == -1 {
             return Err(ClientError::Disconnected(
-                simx.lost_reason().unwrap_or("lost").to_string(),
+                simx.lost_reason().unwrap_or_else(|| "lost".into()),
             ));
         }
         vrchk(rc, false, "simxSynchronousTrigger")?;

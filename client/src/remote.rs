@@ -17,13 +17,17 @@
 //! it usually is in V-REP. While streams are active, a call made a cycle
 //! after the previous send also sends an empty message, so that buffer
 //! reads in a real-time loop see fresh values; replies that have arrived
-//! are taken in, without waiting, by the first call of each cycle. Unlike
-//! V-REP there is no background thread: a queued command waits for the
-//! client's next call (or [`Simx::finish`]).
+//! are taken in, without waiting, by the first call of each cycle. As in
+//! V-REP, a communication thread does the same once per cycle while the
+//! program does not call at all (sleeps, or computes), so a queued command
+//! goes out within a cycle and streams keep arriving.
 
 use std::collections::BTreeMap;
 use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpStream, ToSocketAddrs};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard, Weak};
+use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use simx_protocol::{
@@ -42,14 +46,31 @@ struct Entry {
 }
 
 /// A connection to a simx server.
+///
+/// The connection's state sits behind a mutex shared with its
+/// communication thread; every call takes the lock for its duration.
 #[derive(Debug)]
 pub struct Simx {
-    stream: Option<TcpStream>,
-    buf: Vec<u8>,
+    link: Arc<Mutex<Link>>,
+    comm: Option<CommThread>,
     addr: SocketAddr,
     client_id: u32,
     scene: String,
     time_step: f64,
+}
+
+/// The communication thread of one [`Simx`] (see the module docs).
+#[derive(Debug)]
+struct CommThread {
+    stop: Arc<AtomicBool>,
+    handle: JoinHandle<()>,
+}
+
+/// The state of a connection: socket, outbox, inbox, timing.
+#[derive(Debug)]
+struct Link {
+    stream: Option<TcpStream>,
+    buf: Vec<u8>,
     timeout: Duration,
     seq: u64,
     outbox: Vec<Command>,
@@ -59,6 +80,8 @@ pub struct Simx {
     last_header: Option<ReplyHeader>,
     last_cmd_time_ms: u64,
     lost: Option<String>,
+    /// Closed by `finish` (rather than lost).
+    finished: bool,
     nonblocking: bool,
     read_timeout: Option<Duration>,
     spin: Duration,
@@ -124,13 +147,9 @@ impl Simx {
             }
         };
         stream.set_nodelay(true).map_err(|e| err(e.to_string()))?;
-        let mut simx = Simx {
+        let mut link = Link {
             stream: Some(stream),
             buf: Vec::with_capacity(64 * 1024),
-            addr: target,
-            client_id: 0,
-            scene: String::new(),
-            time_step: 0.0,
             timeout,
             seq: 0,
             outbox: Vec::new(),
@@ -140,6 +159,7 @@ impl Simx {
             last_header: None,
             last_cmd_time_ms: 0,
             lost: None,
+            finished: false,
             nonblocking: false,
             read_timeout: None,
             spin: if std::thread::available_parallelism().is_ok_and(|n| n.get() >= 2) {
@@ -154,23 +174,30 @@ impl Simx {
             streaming: false,
             chunk: vec![0; READ_CHUNK].into_boxed_slice(),
         };
-        simx.send_frame(&ClientFrame::Hello {
+        link.send_frame(&ClientFrame::Hello {
             protocol: PROTOCOL_NAME.into(),
             version: PROTOCOL_VERSION,
             client_name: client_name.into(),
         })
         .map_err(|e| err(e.to_string()))?;
-        match simx.read_server_frame(Some(deadline)) {
+        match link.read_server_frame(Some(deadline)) {
             Ok(Some(ServerFrame::Welcome {
                 client_id,
                 scene,
                 time_step,
                 ..
             })) => {
-                simx.client_id = client_id;
-                simx.scene = scene;
-                simx.time_step = time_step;
-                Ok(simx)
+                let link = Arc::new(Mutex::new(link));
+                let comm = CommThread::spawn(Arc::downgrade(&link))
+                    .map_err(|e| err(format!("cannot start the communication thread: {e}")))?;
+                Ok(Simx {
+                    link,
+                    comm: Some(comm),
+                    addr: target,
+                    client_id,
+                    scene,
+                    time_step,
+                })
             }
             Ok(Some(ServerFrame::Refused { reason })) => Err(ClientError::Refused(reason)),
             Ok(Some(other)) => Err(ClientError::Protocol(format!(
@@ -191,7 +218,14 @@ impl Simx {
     /// The default is [`DEFAULT_SPIN`] on machines with two or more cores
     /// and zero (never spin) on one core.
     pub fn set_spin(&mut self, spin: Duration) {
-        self.spin = spin;
+        self.link().spin = spin;
+    }
+
+    /// The connection state, locked (a panic elsewhere does not make it unusable).
+    fn link(&self) -> MutexGuard<'_, Link> {
+        self.link
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner())
     }
 
     /// The server's id for this connection.
@@ -216,7 +250,7 @@ impl Simx {
 
     /// `simxGetConnectionId`: 1 while connected, −1 once the connection is lost.
     pub fn get_connection_id(&self) -> i32 {
-        if self.stream.is_some() && self.lost.is_none() {
+        if self.link().connected() {
             1
         } else {
             -1
@@ -224,18 +258,93 @@ impl Simx {
     }
 
     /// Why the connection was lost, if it was.
-    pub fn lost_reason(&self) -> Option<&str> {
-        self.lost.as_deref()
+    pub fn lost_reason(&self) -> Option<String> {
+        self.link().lost.clone()
     }
 
     /// The communication cycle: how long non-waiting calls may be held to go
     /// out together (see the module docs). Zero sends every call at once.
     pub fn set_cycle(&mut self, cycle: Duration) {
-        self.cycle = cycle;
+        self.link().cycle = cycle;
     }
 
     /// `simxFinish`: close the connection. Queued commands are sent first.
     pub fn finish(&mut self) {
+        if let Some(comm) = self.comm.take() {
+            comm.stop();
+        }
+        self.link().finish();
+    }
+
+    /// The text of the latest remote error for `call`, if the inbox holds one.
+    pub fn remote_error_text(&self, call: &Call) -> Option<String> {
+        self.link().remote_error_text(call)
+    }
+
+    /// Run any call with a V-REP operation mode; the typed methods below wrap this.
+    pub fn call(&mut self, call: Call, mode: OpMode) -> (ReturnCode, Option<Value>) {
+        self.link().call(call, mode)
+    }
+
+    /// `simxPauseCommunication`: while paused, nothing is sent and calls
+    /// collect in one message; after resuming they go out together (at the
+    /// next cycle or blocking call, see the module docs), so they take
+    /// effect in the same step.
+    pub fn pause_communication(&mut self, pause: bool) -> ReturnCode {
+        self.link().pause_communication(pause)
+    }
+
+    /// `simxGetLastCmdTime`: simulation time of the last reply read from the inbox, ms.
+    pub fn get_last_cmd_time(&self) -> u64 {
+        self.link().last_cmd_time_ms
+    }
+
+    /// `simxGetInMessageInfo`: the header of the latest reply (step, sim time, server state, digest).
+    pub fn get_in_message_info(&self) -> Option<ReplyHeader> {
+        self.link().last_header
+    }
+}
+
+impl CommThread {
+    /// Pump `link` once per cycle until stopped or the connection is gone.
+    fn spawn(link: Weak<Mutex<Link>>) -> std::io::Result<CommThread> {
+        let stop = Arc::new(AtomicBool::new(false));
+        let flag = stop.clone();
+        let handle = std::thread::Builder::new()
+            .name("simx-comm".into())
+            .spawn(move || {
+                let mut cycle = DEFAULT_CYCLE;
+                loop {
+                    std::thread::park_timeout(cycle.max(Duration::from_millis(1)));
+                    if flag.load(Ordering::Acquire) {
+                        return;
+                    }
+                    let Some(link) = link.upgrade() else { return };
+                    let mut link = link.lock().unwrap_or_else(|p| p.into_inner());
+                    if !link.connected() {
+                        return;
+                    }
+                    cycle = link.cycle;
+                    let _ = link.pump();
+                }
+            })?;
+        Ok(CommThread { stop, handle })
+    }
+
+    fn stop(self) {
+        self.stop.store(true, Ordering::Release);
+        self.handle.thread().unpark();
+        let _ = self.handle.join();
+    }
+}
+
+impl Link {
+    fn connected(&self) -> bool {
+        self.stream.is_some() && self.lost.is_none()
+    }
+
+    fn finish(&mut self) {
+        self.finished = true;
         if self.stream.is_some() && self.lost.is_none() && !self.outbox.is_empty() {
             let _ = self.send_outbox();
         }
@@ -504,8 +613,7 @@ impl Simx {
         }
     }
 
-    /// The text of the latest remote error for `call`, if the inbox holds one.
-    pub fn remote_error_text(&self, call: &Call) -> Option<String> {
+    fn remote_error_text(&self, call: &Call) -> Option<String> {
         match self.inbox.get(&call.key()) {
             Some(Entry {
                 result: CallResult::Err(msg),
@@ -515,13 +623,16 @@ impl Simx {
         }
     }
 
-    /// Run any call with a V-REP operation mode; the typed methods below wrap this.
-    pub fn call(&mut self, call: Call, mode: OpMode) -> (ReturnCode, Option<Value>) {
+    fn call(&mut self, call: Call, mode: OpMode) -> (ReturnCode, Option<Value>) {
         if self.stream.is_none() && !matches!(mode, OpMode::Buffer | OpMode::Remove) {
-            return (
-                ReturnCode::INITIALIZE_ERROR.with(ReturnCode::LOCAL_ERROR),
-                None,
-            );
+            // Closed by `finish`: not connected. Lost (whoever noticed it
+            // first, this call or the communication thread): a local error.
+            let code = if self.finished {
+                ReturnCode::INITIALIZE_ERROR.with(ReturnCode::LOCAL_ERROR)
+            } else {
+                ReturnCode::LOCAL_ERROR
+            };
+            return (code, None);
         }
         let key = call.key();
         if matches!(mode, OpMode::Buffer | OpMode::Remove) && self.pump().is_err() {
@@ -559,18 +670,16 @@ impl Simx {
         self.lookup(&key, false)
     }
 
-    /// `simxPauseCommunication`: while paused, nothing is sent and calls
-    /// collect in one message; after resuming they go out together (at the
-    /// next cycle or blocking call, see the module docs), so they take
-    /// effect in the same step.
-    pub fn pause_communication(&mut self, pause: bool) -> ReturnCode {
+    fn pause_communication(&mut self, pause: bool) -> ReturnCode {
         self.paused = pause;
         if !pause && self.flush(false).is_err() {
             return ReturnCode::LOCAL_ERROR;
         }
         ReturnCode::OK
     }
+}
 
+impl Simx {
     /// `simxGetObjectHandle`.
     pub fn get_object_handle(&mut self, name: &str, mode: OpMode) -> (ReturnCode, i32) {
         match self.call(Call::GetObjectHandle { name: name.into() }, mode) {
@@ -770,16 +879,6 @@ impl Simx {
         let t = Instant::now();
         let rc = self.call(Call::Ping, OpMode::OneshotWait).0;
         (rc, t.elapsed().as_secs_f64() * 1000.0)
-    }
-
-    /// `simxGetLastCmdTime`: simulation time of the last reply read from the inbox, ms.
-    pub fn get_last_cmd_time(&self) -> u64 {
-        self.last_cmd_time_ms
-    }
-
-    /// `simxGetInMessageInfo`: the header of the latest reply (step, sim time, server state, digest).
-    pub fn get_in_message_info(&self) -> Option<ReplyHeader> {
-        self.last_header
     }
 
     /// The world digest after the latest step.

@@ -444,3 +444,35 @@ fn a_lying_server_gives_error_codes_not_panics() {
     }
     fake.join().unwrap();
 }
+
+#[test]
+fn queued_commands_go_out_while_the_program_sleeps() {
+    // A real-time script that sets the wheels with non-waiting calls and then
+    // sleeps, as MATLAB scripts `pause`: as in V-REP, the communication
+    // thread sends them within a cycle, so the robot drives during the sleep.
+    // (The sleep is the behaviour under test, not a stand-in for waiting.)
+    let server = simx_tests::spawn_with("empty_room", |c| {
+        c.sim.pacing = simx_server::Pacing::RealTime
+    });
+    let mut c = connect(&server, "sleeper");
+    assert_eq!(c.start_simulation(OpMode::OneshotWait), ReturnCode::OK);
+    let (_, reference) = c.get_object_handle("youBot_ref", OpMode::OneshotWait);
+    let wheels: Vec<i32> = ["fl", "rl", "rr", "fr"]
+        .iter()
+        .map(|w| {
+            c.get_object_handle(&format!("rollingJoint_{w}"), OpMode::OneshotWait)
+                .1
+        })
+        .collect();
+    let (_, before) = c.get_object_position(reference, -1, OpMode::OneshotWait);
+    for w in &wheels {
+        c.set_joint_target_velocity(*w, 5.0, OpMode::Oneshot);
+    }
+    std::thread::sleep(Duration::from_millis(600));
+    // This blocking read would carry the queued commands itself if nothing
+    // had sent them: the robot would not have moved yet.
+    let (rc, after) = c.get_object_position(reference, -1, OpMode::OneshotWait);
+    assert_eq!(rc, ReturnCode::OK);
+    let moved = (after[0] - before[0]).hypot(after[1] - before[1]);
+    assert!(moved > 0.02, "moved {moved} m during the sleep");
+}
