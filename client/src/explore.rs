@@ -536,15 +536,21 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
 
         if stage == Stage::Pathfind {
             out.plans += 1;
-            let mut plan_map = match cfg.frontier {
-                FrontierRule::Thesis => map.inflated(cfg.plan_inflation),
-                // The map the target was chosen on: same map, same position.
-                FrontierRule::Grid => grid_plan
-                    .take()
-                    .unwrap_or_else(|| grid_plan_map(&map, cfg, pos)),
+            // Grid mode plans on the map its target was chosen on (same map,
+            // same position, teammates already blocked); a new plan for the
+            // same target, after a teammate or a contact stopped the robot,
+            // builds its own.
+            let plan_map = match grid_plan.take() {
+                Some(chosen_on) if cfg.frontier == FrontierRule::Grid => chosen_on,
+                _ => {
+                    let mut fresh = match cfg.frontier {
+                        FrontierRule::Thesis => map.inflated(cfg.plan_inflation),
+                        FrontierRule::Grid => grid_plan_map(&map, cfg, pos),
+                    };
+                    block_peers(&mut fresh, &peer_positions(simx, &peers), pos, cfg);
+                    fresh
+                }
             };
-            // (Grid mode chose its target on this map with the same discs: they add nothing.)
-            block_peers(&mut plan_map, &peer_positions(simx, &peers), pos, cfg);
             let prm = Prm::build(
                 &plan_map,
                 cfg.prm_nodes,
