@@ -1050,15 +1050,11 @@ impl Escape {
 fn away_from_nearest(map: &OccupancyGrid, near: &[Vec2], pos: Vec2) -> Option<Vec2> {
     // A teammate's centre counts from two circumradii: two footprints turning.
     let teammate_reach = 2.0 * simx_scenes::RobotModel::YouBot.footprint_radius() + 0.03;
-    let cells = cells_in_disc(&map.spec, pos, TURN_CLEARANCE)
-        .into_iter()
-        .filter(|&(c, r)| map.get(c, r) == Cell::Occupied)
-        .map(|(c, r)| map.spec.cell_center(c, r));
     let points = near
         .iter()
         .copied()
         .filter(|q| pdist(pos, *q) < TURN_CLEARANCE.max(teammate_reach));
-    let (d, q) = cells
+    let (d, q) = occupied_near(map, pos, TURN_CLEARANCE)
         .chain(points)
         .map(|q| (pdist(pos, q), q))
         .filter(|(d, _)| *d > 1e-6)
@@ -1149,11 +1145,17 @@ fn clear_around(plan: &mut OccupancyGrid, raw: &OccupancyGrid, pos: Vec2, radius
 /// Distance from `p` to the centre of the nearest occupied cell of `map`,
 /// metres, or `horizon` if none is nearer.
 fn obstacle_clearance(map: &OccupancyGrid, p: Vec2, horizon: f64) -> f64 {
-    cells_in_disc(&map.spec, p, horizon)
+    occupied_near(map, p, horizon)
+        .map(|q| pdist(q, p))
+        .fold(horizon, f64::min)
+}
+
+/// Centres of the occupied cells of `map` within `radius` metres of `p`.
+fn occupied_near(map: &OccupancyGrid, p: Vec2, radius: f64) -> impl Iterator<Item = Vec2> + '_ {
+    cells_in_disc(&map.spec, p, radius)
         .into_iter()
         .filter(|&(c, r)| map.get(c, r) == Cell::Occupied)
-        .map(|(c, r)| pdist(map.spec.cell_center(c, r), p))
-        .fold(horizon, f64::min)
+        .map(|(c, r)| map.spec.cell_center(c, r))
 }
 
 /// Grid mode: breadth-first over cells free in `plan` (the planning map of
