@@ -21,6 +21,7 @@ use simx_cli::parse;
 use simx_client::Simx;
 use simx_protocol::{OpMode, ReturnCode};
 use simx_scenes::{Bounds, Obstacle, ObstacleKind, Scene, Shape};
+use simx_server::world::raycast::{BeamFan, Primitive};
 use simx_server::world::reference::ParryCaster;
 use simx_server::world::{Scan, World, HOKUYO_SIGNAL};
 use simx_server::{EmbeddedServer, Pacing, ServerConfig};
@@ -39,8 +40,9 @@ last line of stdout.
   world     steps of a scene's world with N robots, each scanning every step
             [--scene thesis_room --robots 1 --steps 2000]
   scan      684-ray scans among N seeded random obstacles in an M x M field,
-            with parry2d's per-ray BVH measured beside them as a yardstick
-            [--obstacles 10 --field 100 --scans 2000]
+            with parry2d's per-ray BVH measured beside them as a yardstick,
+            and the floor of any exact caster (each beam already told what
+            it hits) [--obstacles 10 --field 100 --scans 2000]
   lockstep  N synchronous clients over loopback TCP, each checking that it
             sees every step [--clients 1 --steps 10000]
   churn     N connects and disconnects; server memory and open descriptors
@@ -280,6 +282,7 @@ fn scan_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
         })
         .collect();
     let parry_us = median_us(parry_samples);
+    let floor_us = oracle_floor_us(&scene, fan, &scans, a.scans);
     let all_beams = scans.len() * fan.len();
     eprintln!(
         "scan: {} obstacles in {f} m x {f} m, {robots} viewpoints, median {scan_us:.2} us per {}-ray scan ({:.0} % of rays hit)",
@@ -291,13 +294,80 @@ fn scan_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
     eprintln!(
         "  parry2d BVH, one ray at a time: median {parry_us:.2} us per scan; {differing} of {all_beams} beams differ (by robots in view)",
     );
+    eprintln!(
+        "  floor of any exact caster (each beam told what it hits, one intersection each): median {floor_us:.2} us per scan",
+    );
     Ok(json!({
         "bench": "scan",
         "obstacles": a.obstacles,
         "field_m": a.field,
         "scan_us_median": scan_us,
         "parry_bvh_scan_us_median": parry_us,
+        "oracle_floor_us_median": floor_us,
     }))
+}
+
+/// What a scan costs at the least when an oracle has already said which
+/// static primitive each beam hits: fill the ranges, turn each hitting beam
+/// into the world frame and intersect it with that one primitive. No exact
+/// caster can do less work, so this bounds every caster from below. The
+/// result is checked against the world's scans (beams that hit a robot are
+/// left out, which only lowers the floor).
+fn oracle_floor_us(scene: &Scene, fan: &BeamFan, scans: &[&Scan], samples: usize) -> f64 {
+    let mut statics = Vec::new();
+    for shape in scene.shapes() {
+        Primitive::push_shape(shape, &mut statics);
+    }
+    let world_dir = |(s, c): (f64, f64), j: usize| {
+        let d = fan.direction(j);
+        [c * d[0] - s * d[1], s * d[0] + c * d[1]]
+    };
+    // Per viewpoint, (beam, the primitive it hits first).
+    let plans: Vec<Vec<(usize, Primitive)>> = scans
+        .iter()
+        .map(|scan| {
+            let (ox, oy) = (scan.origin[0], scan.origin[1]);
+            let near: Vec<&Primitive> = statics
+                .iter()
+                .filter(|p| {
+                    let (lo, hi) = p.bounds();
+                    let dx = (lo[0] - ox).max(ox - hi[0]).max(0.0);
+                    let dy = (lo[1] - oy).max(oy - hi[1]).max(0.0);
+                    dx * dx + dy * dy <= fan.range * fan.range
+                })
+                .collect();
+            (0..fan.len())
+                .filter(|&j| scan.ranges[j] < fan.range)
+                .filter_map(|j| {
+                    let w = world_dir(scan.yaw.sin_cos(), j);
+                    near.iter()
+                        .find(|p| p.ray_hit(scan.origin, w) == Some(scan.ranges[j]))
+                        .map(|p| (j, **p))
+                })
+                .collect()
+        })
+        .collect();
+    let mut ranges = vec![0.0; fan.len()];
+    let times: Vec<f64> = (0..samples.max(1))
+        .map(|k| {
+            let (scan, plan) = (scans[k % scans.len()], &plans[k % scans.len()]);
+            let t = Instant::now();
+            let rot = scan.yaw.sin_cos();
+            ranges.iter_mut().for_each(|d| *d = fan.range);
+            for &(j, p) in plan {
+                ranges[j] = p
+                    .ray_hit(scan.origin, world_dir(rot, j))
+                    .unwrap_or(fan.range);
+            }
+            std::hint::black_box(&mut ranges);
+            let dt = t.elapsed().as_secs_f64();
+            for &(j, _) in plan {
+                assert_eq!(ranges[j], scan.ranges[j], "the floor reproduces beam {j}");
+            }
+            dt
+        })
+        .collect();
+    median_us(times)
 }
 
 fn lockstep_bench(a: &Args) -> anyhow::Result<serde_json::Value> {

@@ -56,7 +56,8 @@ impl Primitive {
         }
     }
 
-    fn aabb(&self) -> (Vec2, Vec2) {
+    /// Axis-aligned bounding box `(min, max)`, metres.
+    pub fn bounds(&self) -> (Vec2, Vec2) {
         match *self {
             Primitive::Edge { a, b } => (
                 [a[0].min(b[0]), a[1].min(b[1])],
@@ -313,7 +314,7 @@ impl RayCaster {
         for s in shapes {
             Primitive::push_shape(s, &mut prims);
         }
-        let boxes: Vec<_> = prims.iter().map(Primitive::aabb).collect();
+        let boxes: Vec<_> = prims.iter().map(Primitive::bounds).collect();
         let grid = SpatialGrid::new(&boxes);
         RayCaster {
             packed: grid.items().iter().map(|&i| prims[i as usize]).collect(),
