@@ -259,7 +259,8 @@ pub fn angdiff(a: f64, b: f64) -> f64 {
 }
 
 fn pdist(a: Vec2, b: Vec2) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+    let (dx, dy) = (a[0] - b[0], a[1] - b[1]);
+    (dx * dx + dy * dy).sqrt()
 }
 
 /// Share of `reachable` cells the map marks free.
@@ -598,7 +599,7 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
             // MATLAB: if path_stage <= path_stages - 2 (1-based), i.e. up to the second-to-last node.
             if path_stage + skip_last < path.len() {
                 let w = path[path_stage];
-                theta = (w[1] - pos[1]).atan2(w[0] - pos[0]) + std::f64::consts::FRAC_PI_2;
+                theta = libm::atan2(w[1] - pos[1], w[0] - pos[0]) + std::f64::consts::FRAC_PI_2;
                 stage = Stage::Rotate;
             } else {
                 stage = Stage::Scan;
@@ -627,7 +628,7 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
             pos = [p[0], p[1]];
             yaw = e[2];
             let w = path[path_stage];
-            theta = (w[1] - pos[1]).atan2(w[0] - pos[0]) + std::f64::consts::FRAC_PI_2;
+            theta = libm::atan2(w[1] - pos[1], w[0] - pos[0]) + std::f64::consts::FRAC_PI_2;
             rot_vel = angdiff(theta, yaw);
             let d = pdist(pos, w);
             let turn = if cfg.heading_check_abs {
@@ -683,7 +684,7 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
             match esc.next_direction(now, pos, yaw) {
                 Some(u) => {
                     // World direction to the body frame: forwBackVel is +y, leftRightVel +x.
-                    let (s, c) = yaw.sin_cos();
+                    let (s, c) = libm::sincos(yaw);
                     left_right_vel = ESCAPE_SPEED * (c * u[0] + s * u[1]);
                     forw_back_vel = ESCAPE_SPEED * (-s * u[0] + c * u[1]);
                     rot_vel = 0.0;
@@ -927,7 +928,7 @@ fn peer_poses(simx: &mut Simx, peers: &[i32]) -> Vec<[f64; 3]> {
 /// the laser's point quantisation).
 fn on_footprint(pose: [f64; 3], q: Vec2) -> bool {
     let half = simx_scenes::RobotModel::YouBot.footprint_half_extents();
-    let (s, c) = pose[2].sin_cos();
+    let (s, c) = libm::sincos(pose[2]);
     let (dx, dy) = (q[0] - pose[0], q[1] - pose[1]);
     let (lx, ly) = (c * dx + s * dy, -s * dx + c * dy);
     lx.abs() <= half[0] + 0.03 && ly.abs() <= half[1] + 0.03
@@ -1039,7 +1040,7 @@ impl Escape {
             return self.away;
         }
         let b = ESCAPE_PROBES.get(self.probe - 1)?;
-        let (s, c) = yaw.sin_cos();
+        let (s, c) = libm::sincos(yaw);
         Some([c * b[0] - s * b[1], s * b[0] + c * b[1]])
     }
 }
@@ -1092,7 +1093,8 @@ fn grid_plan_map(map: &OccupancyGrid, cfg: &ExploreConfig, pos: Vec2) -> Occupan
     let mut plan = map.inflated(cfg.plan_inflation);
     let spec = map.spec;
     let n = (cfg.unknown_clearance * spec.resolution).ceil() as i64;
-    let lim = (cfg.unknown_clearance * spec.resolution).powi(2);
+    let reach = cfg.unknown_clearance * spec.resolution;
+    let lim = reach * reach;
     let disk: Vec<(i64, i64)> = (-n..=n)
         .flat_map(|dy| (-n..=n).map(move |dx| (dx, dy)))
         .filter(|(dx, dy)| ((dx * dx + dy * dy) as f64) <= lim)

@@ -95,7 +95,8 @@ impl OccupancyGrid {
     /// disk of `R = ceil(radius · resolution)` cells, `dx² + dy² ≤ (R + 0.75)²`.
     pub fn inflated(&self, radius: f64) -> OccupancyGrid {
         let r = (radius * self.spec.resolution - 1e-9).ceil().max(0.0) as i64;
-        let lim = (r as f64 + 0.75).powi(2);
+        let reach = r as f64 + 0.75;
+        let lim = reach * reach;
         let disk: Vec<(i64, i64)> = (-r..=r)
             .flat_map(|dy| (-r..=r).map(move |dx| (dx, dy)))
             .filter(|(dx, dy)| ((dx * dx + dy * dy) as f64) <= lim)

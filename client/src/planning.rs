@@ -218,7 +218,8 @@ pub struct Prm {
 }
 
 fn dist(a: Vec2, b: Vec2) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+    let (dx, dy) = (a[0] - b[0], a[1] - b[1]);
+    (dx * dx + dy * dy).sqrt()
 }
 
 /// Edge costs for A*: Euclidean length in micrometres.

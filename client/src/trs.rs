@@ -164,9 +164,9 @@ pub type Transform = [[f64; 4]; 3];
 
 /// `transl(p) * trotx(a) * troty(b) * trotz(c)`.
 pub fn transform(p: [f64; 3], e: [f64; 3]) -> Transform {
-    let (sa, ca) = e[0].sin_cos();
-    let (sb, cb) = e[1].sin_cos();
-    let (sc, cc) = e[2].sin_cos();
+    let (sa, ca) = libm::sincos(e[0]);
+    let (sb, cb) = libm::sincos(e[1]);
+    let (sc, cc) = libm::sincos(e[2]);
     // Rx(a)·Ry(b)·Rz(c)
     [
         [cb * cc, -cb * sc, sb, p[0]],
@@ -357,7 +357,7 @@ mod tests {
         );
         // The sensor-1 view axis (sensor z) points to −150° in the robot frame.
         let z = apply(&s, [0.0, 0.0, 1.0]);
-        let angle = z[1].atan2(z[0]).to_degrees();
+        let angle = libm::atan2(z[1], z[0]).to_degrees();
         assert!((angle + 150.0).abs() < 1e-9, "{angle}");
     }
 }

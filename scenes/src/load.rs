@@ -379,7 +379,7 @@ fn shapes_overlap(a: &Shape, footprint: &Shape) -> bool {
     else {
         return false;
     };
-    let (s, c) = yaw.sin_cos();
+    let (s, c) = libm::sincos(yaw);
     const N: usize = 24;
     for i in 0..=N {
         for j in 0..=N {

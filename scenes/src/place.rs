@@ -64,7 +64,7 @@ impl Scene {
                 .all(|s| s.signed_distance(p) > radius + OBSTACLE_GAP);
             let clear_of_robots = scene.robots.iter().all(|r| {
                 let other = r.model.footprint_radius();
-                (r.start.x - p[0]).hypot(r.start.y - p[1]) > radius + other + OBSTACLE_GAP
+                libm::hypot(r.start.x - p[0], r.start.y - p[1]) > radius + other + OBSTACLE_GAP
             });
             if !(clear_of_obstacles && clear_of_robots) {
                 continue;
@@ -143,7 +143,7 @@ mod tests {
             assert!(a.shapes().all(|s| s.signed_distance(p) > radius));
             assert!(a.bounds.contains(p));
             for o in &a.robots[..i] {
-                assert!((o.start.x - p[0]).hypot(o.start.y - p[1]) > 2.0 * radius);
+                assert!(libm::hypot(o.start.x - p[0], o.start.y - p[1]) > 2.0 * radius);
             }
         }
     }

@@ -44,7 +44,7 @@ impl Shape {
                 half_extents,
                 yaw,
             } => {
-                let (s, c) = yaw.sin_cos();
+                let (s, c) = libm::sincos(yaw);
                 let ex = (c * half_extents[0]).abs() + (s * half_extents[1]).abs();
                 let ey = (s * half_extents[0]).abs() + (c * half_extents[1]).abs();
                 (
@@ -70,7 +70,8 @@ impl Shape {
                 let local = to_local(p, center, yaw);
                 let qx = local[0].abs() - half_extents[0];
                 let qy = local[1].abs() - half_extents[1];
-                let outside = (qx.max(0.0).powi(2) + qy.max(0.0).powi(2)).sqrt();
+                let (ox, oy) = (qx.max(0.0), qy.max(0.0));
+                let outside = (ox * ox + oy * oy).sqrt();
                 outside + qx.max(qy).min(0.0)
             }
             Shape::Circle { center, radius } => {
@@ -94,8 +95,9 @@ impl Shape {
             Shape::Circle { center, radius } => {
                 let dx = (center[0] - c[0]).abs() - h;
                 let dy = (center[1] - c[1]).abs() - h;
-                let d2 = dx.max(0.0).powi(2) + dy.max(0.0).powi(2);
-                d2 <= (radius + EPS).powi(2)
+                let (dx, dy) = (dx.max(0.0), dy.max(0.0));
+                let reach = radius + EPS;
+                dx * dx + dy * dy <= reach * reach
             }
             Shape::Rect {
                 center,
@@ -103,7 +105,7 @@ impl Shape {
                 yaw,
             } => {
                 // Separating axis test on the square's axes and the rectangle's axes.
-                let (s, co) = yaw.sin_cos();
+                let (s, co) = libm::sincos(yaw);
                 let d = [center[0] - c[0], center[1] - c[1]];
                 let ex = (co * half_extents[0]).abs() + (s * half_extents[1]).abs();
                 let ey = (s * half_extents[0]).abs() + (co * half_extents[1]).abs();
@@ -136,14 +138,14 @@ impl Shape {
         Some(Shape::Rect {
             center: [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0],
             half_extents: [len / 2.0 + thickness / 2.0, thickness / 2.0],
-            yaw: dy.atan2(dx),
+            yaw: libm::atan2(dy, dx),
         })
     }
 }
 
 /// `p` expressed in the frame at `origin` rotated by `yaw`.
 pub fn to_local(p: Vec2, origin: Vec2, yaw: f64) -> Vec2 {
-    let (s, c) = yaw.sin_cos();
+    let (s, c) = libm::sincos(yaw);
     let dx = p[0] - origin[0];
     let dy = p[1] - origin[1];
     [c * dx + s * dy, -s * dx + c * dy]

@@ -184,7 +184,7 @@ fn drive(hostile: u64, steps: usize) -> Vec<[f64; 3]> {
         let mut poses = Vec::new();
         for k in 0..steps {
             for (j, w) in wheels.iter().enumerate() {
-                let v = ((k + j) as f64 * 0.07).sin() * 6.0;
+                let v = libm::sin((k + j) as f64 * 0.07) * 6.0;
                 assert_eq!(
                     c.set_joint_target_velocity(*w, v, OpMode::OneshotWait),
                     ReturnCode::OK
@@ -216,7 +216,7 @@ fn hostile_clients_are_answered_and_cannot_move_a_claimed_robot() {
     assert_eq!(quiet, harassed);
     // The robot did move: the comparison means something.
     let (a, b) = (quiet[0], quiet[quiet.len() - 1]);
-    assert!((a[0] - b[0]).hypot(a[1] - b[1]) > 0.1, "{a:?} {b:?}");
+    assert!(libm::hypot(a[0] - b[0], a[1] - b[1]) > 0.1, "{a:?} {b:?}");
 }
 
 /// Send one request of `calls` (all in `mode`) and return its results.

@@ -27,7 +27,7 @@ fn scripted(server: &simx_server::EmbeddedServer, steps: usize) -> Vec<u64> {
             for (j, w) in h.iter().enumerate() {
                 c.set_joint_target_velocity(
                     *w,
-                    ((k + r) as f64 * 0.1).sin() * 8.0 + j as f64,
+                    libm::sin((k + r) as f64 * 0.1) * 8.0 + j as f64,
                     OpMode::Oneshot,
                 );
             }

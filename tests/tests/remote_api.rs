@@ -473,6 +473,6 @@ fn queued_commands_go_out_while_the_program_sleeps() {
     // had sent them: the robot would not have moved yet.
     let (rc, after) = c.get_object_position(reference, -1, OpMode::OneshotWait);
     assert_eq!(rc, ReturnCode::OK);
-    let moved = (after[0] - before[0]).hypot(after[1] - before[1]);
+    let moved = libm::hypot(after[0] - before[0], after[1] - before[1]);
     assert!(moved > 0.02, "moved {moved} m during the sleep");
 }

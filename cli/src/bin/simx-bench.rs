@@ -339,7 +339,7 @@ fn oracle_floor_us(scene: &Scene, fan: &BeamFan, scans: &[&Scan], samples: usize
             (0..fan.len())
                 .filter(|&j| scan.ranges[j] < fan.range)
                 .filter_map(|j| {
-                    let w = world_dir(scan.yaw.sin_cos(), j);
+                    let w = world_dir(libm::sincos(scan.yaw), j);
                     near.iter()
                         .find(|p| p.ray_hit(scan.origin, w) == Some(scan.ranges[j]))
                         .map(|p| (j, **p))
@@ -352,7 +352,7 @@ fn oracle_floor_us(scene: &Scene, fan: &BeamFan, scans: &[&Scan], samples: usize
         .map(|k| {
             let (scan, plan) = (scans[k % scans.len()], &plans[k % scans.len()]);
             let t = Instant::now();
-            let rot = scan.yaw.sin_cos();
+            let rot = libm::sincos(scan.yaw);
             ranges.iter_mut().for_each(|d| *d = fan.range);
             for &(j, p) in plan {
                 ranges[j] = p

@@ -1,16 +1,22 @@
 //! 3-D frames as V-REP reports them: positions and Euler angles α, β, γ with
 //! R = Rx(α)·Ry(β)·Rz(γ).
 
-use parry2d_f64::na::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use parry2d_f64::na::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion};
 
 /// A rigid 3-D transform.
 pub type Frame = Isometry3<f64>;
 
 /// The frame at `(x, y, z)` with V-REP Euler angles `(alpha, beta, gamma)`, radians.
 pub fn frame_from_euler(position: [f64; 3], euler: [f64; 3]) -> Frame {
-    let r = Rotation3::from_axis_angle(&Vector3::x_axis(), euler[0])
-        * Rotation3::from_axis_angle(&Vector3::y_axis(), euler[1])
-        * Rotation3::from_axis_angle(&Vector3::z_axis(), euler[2]);
+    // Built from libm's sines and cosines rather than nalgebra's axis-angle
+    // constructors, which use the platform's libm.
+    let (sa, ca) = libm::sincos(euler[0]);
+    let (sb, cb) = libm::sincos(euler[1]);
+    let (sc, cc) = libm::sincos(euler[2]);
+    let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, ca, -sa, 0.0, sa, ca);
+    let ry = Matrix3::new(cb, 0.0, sb, 0.0, 1.0, 0.0, -sb, 0.0, cb);
+    let rz = Matrix3::new(cc, -sc, 0.0, sc, cc, 0.0, 0.0, 0.0, 1.0);
+    let r = Rotation3::from_matrix_unchecked(rx * ry * rz);
     Isometry3::from_parts(
         Translation3::new(position[0], position[1], position[2]),
         UnitQuaternion::from_rotation_matrix(&r),
@@ -28,14 +34,14 @@ pub fn euler_of(frame: &Frame) -> [f64; 3] {
     // R = Rx(a)Ry(b)Rz(c): R[0][2] = sin b, R[1][2] = -sin a cos b, R[2][2] = cos a cos b,
     // R[0][1] = -cos b sin c, R[0][0] = cos b cos c.
     let sb = m[(0, 2)].clamp(-1.0, 1.0);
-    let b = sb.asin();
+    let b = libm::asin(sb);
     if sb.abs() < 1.0 - 1e-12 {
-        let a = (-m[(1, 2)]).atan2(m[(2, 2)]);
-        let c = (-m[(0, 1)]).atan2(m[(0, 0)]);
+        let a = libm::atan2(-m[(1, 2)], m[(2, 2)]);
+        let c = libm::atan2(-m[(0, 1)], m[(0, 0)]);
         [a, b, c]
     } else {
         // Gimbal lock: put everything into alpha.
-        let a = m[(2, 1)].atan2(m[(1, 1)]);
+        let a = libm::atan2(m[(2, 1)], m[(1, 1)]);
         [a, b, 0.0]
     }
 }

@@ -15,7 +15,7 @@ pub mod youbot;
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
-use parry2d_f64::na::{Isometry2, Vector2};
+use parry2d_f64::na::{Isometry2, Translation2, UnitComplex, Vector2};
 use parry2d_f64::shape::{Ball, Cuboid, SharedShape};
 use rand_chacha::rand_core::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -326,7 +326,7 @@ impl World {
     /// Beam end points of the latest scan of `robot` in the world frame (x, y), metres.
     pub fn scan_points_world(&self, robot: usize) -> Option<Vec<Vec2>> {
         let scan = self.robots[robot].scan.as_ref()?;
-        let (s, c) = scan.yaw.sin_cos();
+        let (s, c) = libm::sincos(scan.yaw);
         Some(
             scan.ranges
                 .iter()
@@ -407,7 +407,7 @@ impl World {
         let model = self.robots[i].model;
         let half = model.footprint_half_extents();
         let cuboid = Cuboid::new(Vector2::new(half[0], half[1]));
-        let iso = Isometry2::new(Vector2::new(pose.x, pose.y), pose.yaw);
+        let iso = isometry(pose.x, pose.y, pose.yaw);
         let corners = rect_corners([pose.x, pose.y], half, pose.yaw);
         let b = self.scene.bounds;
         if corners.iter().any(|c| !b.contains(*c)) {
@@ -460,7 +460,7 @@ impl World {
     /// Take a scan for robot `i` now (also called by [`World::step`] when the Hokuyo is on).
     pub fn scan_robot(&mut self, i: usize) {
         let pose = self.robots[i].pose;
-        let (s, c) = pose.yaw.sin_cos();
+        let (s, c) = libm::sincos(pose.yaw);
         let o = [
             pose.x + c * HOKUYO_ORIGIN[0] - s * HOKUYO_ORIGIN[1],
             pose.y + s * HOKUYO_ORIGIN[0] + c * HOKUYO_ORIGIN[1],
@@ -577,6 +577,16 @@ fn overlaps(iso: &Isometry2<f64>, cuboid: &Cuboid, shape: &Shape) -> bool {
     parry2d_f64::query::intersection_test(iso, cuboid, &other_iso, other.as_ref()).unwrap_or(true)
 }
 
+/// The planar pose at (`x`, `y`) metres with heading `yaw` radians, built
+/// from libm's sine and cosine (`Isometry2::new` uses the platform's).
+fn isometry(x: f64, y: f64, yaw: f64) -> Isometry2<f64> {
+    let (s, c) = libm::sincos(yaw);
+    Isometry2::from_parts(
+        Translation2::new(x, y),
+        UnitComplex::from_cos_sin_unchecked(c, s),
+    )
+}
+
 /// A scene shape as a parry shape and its pose.
 fn to_parry(shape: &Shape) -> (Isometry2<f64>, SharedShape) {
     match *shape {
@@ -585,11 +595,11 @@ fn to_parry(shape: &Shape) -> (Isometry2<f64>, SharedShape) {
             half_extents,
             yaw,
         } => (
-            Isometry2::new(Vector2::new(center[0], center[1]), yaw),
+            isometry(center[0], center[1], yaw),
             SharedShape::new(Cuboid::new(Vector2::new(half_extents[0], half_extents[1]))),
         ),
         Shape::Circle { center, radius } => (
-            Isometry2::new(Vector2::new(center[0], center[1]), 0.0),
+            isometry(center[0], center[1], 0.0),
             SharedShape::new(Ball::new(radius)),
         ),
     }
@@ -598,7 +608,7 @@ fn to_parry(shape: &Shape) -> (Isometry2<f64>, SharedShape) {
 /// Pose after moving with a constant body twist for `dt` seconds (midpoint rule).
 pub fn integrate(p: Pose2, t: BodyTwist, dt: f64) -> Pose2 {
     let mid = p.yaw + 0.5 * t.omega * dt;
-    let (s, c) = mid.sin_cos();
+    let (s, c) = libm::sincos(mid);
     Pose2 {
         x: p.x + (t.vx * c - t.vy * s) * dt,
         y: p.y + (t.vx * s + t.vy * c) * dt,

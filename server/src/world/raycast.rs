@@ -151,7 +151,7 @@ impl Primitive {
 
 /// The four corners of a rectangle, counter-clockwise.
 pub fn rect_corners(center: Vec2, half: Vec2, yaw: f64) -> [Vec2; 4] {
-    let (s, c) = yaw.sin_cos();
+    let (s, c) = libm::sincos(yaw);
     let local = [
         [-half[0], -half[1]],
         [half[0], -half[1]],
@@ -197,7 +197,7 @@ impl BeamFan {
     pub fn new(beams: usize, field_of_view: f64, range: f64) -> BeamFan {
         let per_sensor = (beams / 2).max(2);
         let half_angle = field_of_view / 4.0;
-        let tan_half = half_angle.tan();
+        let tan_half = libm::tan(half_angle);
         let forward = -PI / 2.0;
         let axes = [forward - half_angle, forward + half_angle];
         let mut dirs = Vec::with_capacity(2 * per_sensor);
@@ -205,10 +205,10 @@ impl BeamFan {
         for axis in axes {
             for j in 0..per_sensor {
                 let t = -1.0 + 2.0 * j as f64 / (per_sensor - 1) as f64;
-                let delta = (tan_half * t).atan();
+                let delta = libm::atan(tan_half * t);
                 let a = axis + delta;
-                dirs.push([a.cos(), a.sin()]);
-                delta_sin_cos.push(delta.sin_cos());
+                dirs.push([libm::cos(a), libm::sin(a)]);
+                delta_sin_cos.push(libm::sincos(delta));
             }
         }
         BeamFan {
@@ -373,9 +373,9 @@ impl RayCaster {
         let mut cast = Cast {
             fan,
             origin,
-            rot: yaw.sin_cos(),
+            rot: libm::sincos(yaw),
             axes: fan.axes.map(|a| {
-                let (s, c) = (yaw + a).sin_cos();
+                let (s, c) = libm::sincos(yaw + a);
                 [c, s]
             }),
             out,
@@ -655,7 +655,7 @@ mod tests {
         let fan = BeamFan::new(684, 240f64.to_radians(), range);
         let mut out = vec![0.0; fan.len()];
         caster.cast_fan(&fan, o, yaw, dynamic, &mut CastScratch::default(), &mut out);
-        let (s, c) = yaw.sin_cos();
+        let (s, c) = libm::sincos(yaw);
         for (i, got) in out.iter().enumerate() {
             let d = fan.direction(i);
             let wd = [c * d[0] - s * d[1], s * d[0] + c * d[1]];
@@ -693,7 +693,7 @@ mod tests {
             let c = [next() * 30.0 - 15.0, next() * 30.0 - 15.0];
             if DENSE_VIEWPOINTS
                 .iter()
-                .any(|v| (v[0] - c[0]).hypot(v[1] - c[1]) < 0.5)
+                .any(|v| libm::hypot(v[0] - c[0], v[1] - c[1]) < 0.5)
             {
                 continue;
             }
@@ -780,7 +780,7 @@ mod tests {
         assert_eq!(fan.len(), 684);
         let angle = |i: usize| {
             let d = fan.direction(i);
-            d[1].atan2(d[0])
+            libm::atan2(d[1], d[0])
         };
         // Beam 0 at −120° from −y (world angle 150°), beams 341 and 342 along −y, beam 683 at +120°.
         assert!((wrap_to_pi(angle(0) - 150f64.to_radians())).abs() < 1e-12);

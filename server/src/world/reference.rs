@@ -33,7 +33,7 @@ impl ParryCaster {
     /// `yaw` (radians); writes each beam's hit distance (metres) to `out`, or
     /// `fan.range` where nothing is hit within range.
     pub fn cast_fan(&self, fan: &BeamFan, origin: Vec2, yaw: f64, out: &mut [f64]) {
-        let (s, c) = yaw.sin_cos();
+        let (s, c) = libm::sincos(yaw);
         let identity = Isometry::identity();
         for (i, d) in out.iter_mut().enumerate() {
             let b = fan.direction(i);

@@ -125,7 +125,7 @@ fn scripted_run(scene: Arc<Scene>, seed: u64, steps: usize) -> Vec<u64> {
     for k in 0..steps {
         for (r, suffix) in names.iter().enumerate() {
             let hs = wheel_handles(&w, suffix);
-            let phase = (k as f64 * 0.05 + r as f64).sin();
+            let phase = libm::sin(k as f64 * 0.05 + r as f64);
             for (j, h) in hs.iter().enumerate() {
                 w.set_joint_target_velocity(*h, 6.0 * phase + j as f64)
                     .unwrap();
