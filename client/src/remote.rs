@@ -26,7 +26,7 @@ use std::collections::BTreeMap;
 use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpStream, ToSocketAddrs};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex, MutexGuard, Weak};
+use std::sync::{Arc, Mutex, MutexGuard, TryLockError, Weak};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -320,7 +320,15 @@ impl CommThread {
                         return;
                     }
                     let Some(link) = link.upgrade() else { return };
-                    let mut link = link.lock().unwrap_or_else(|p| p.into_inner());
+                    // A held lock means the program is inside a call, which
+                    // sends and reads for itself: nothing to do this cycle,
+                    // and not queueing on the lock spares the program a
+                    // wake-up of this thread when it lets go.
+                    let mut link = match link.try_lock() {
+                        Ok(guard) => guard,
+                        Err(TryLockError::Poisoned(p)) => p.into_inner(),
+                        Err(TryLockError::WouldBlock) => continue,
+                    };
                     if !link.connected() {
                         return;
                     }
