@@ -341,6 +341,17 @@ impl Sim {
                 }
             }
         }
+        if let Some(i) = trigger_index {
+            // A later call of the same request (stop, pause, synchronous(false))
+            // may have made the trigger's step impossible: say so now rather
+            // than leave the reply waiting for a step that will not come.
+            if let Err(why) = self.trigger(client) {
+                results[i] = CallResult::Err(format!(
+                    "a later call in the same request cancelled this trigger: {why}"
+                ));
+                trigger_index = None;
+            }
+        }
         if let Some(trigger_index) = trigger_index {
             if let Some(state) = self.clients.get_mut(&client) {
                 state.pending = Some(Pending {
@@ -621,6 +632,8 @@ impl Sim {
                     ));
                 }
                 self.state = RunState::Paused;
+                // No step runs while paused: the triggers waiting for one are answered now.
+                self.fail_pending("the simulation was paused");
                 Value::None
             }
             Call::StopSimulation => {

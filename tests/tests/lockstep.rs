@@ -218,3 +218,102 @@ fn record_then_replay_reproduces_every_digest() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Send `calls` as one request on a raw connection.
+fn send_request(s: &mut std::net::TcpStream, seq: u64, calls: Vec<simx_protocol::Call>) {
+    use simx_protocol::{write_frame, ClientFrame, Command, Request, WireMode};
+    let commands = calls
+        .into_iter()
+        .map(|call| Command {
+            call,
+            mode: WireMode::Once,
+        })
+        .collect();
+    write_frame(s, &ClientFrame::Request(Request { seq, commands })).unwrap();
+}
+
+/// Read the reply to request `seq` (within the connection's read time-out).
+fn read_results(s: &mut std::net::TcpStream, seq: u64) -> Vec<simx_protocol::CallResult> {
+    match simx_protocol::read_frame(s).expect("an answer within the read time-out") {
+        Some(simx_protocol::ServerFrame::Reply(r)) => {
+            assert_eq!(r.seq, seq);
+            r.results
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+/// A trigger followed, in the same request, by a call that makes its step
+/// impossible is answered at once with an error, not left waiting; the
+/// connection goes on. Found by the `requests` fuzz target (the server
+/// used to leave the reply pending for ever after `[trigger, stop]`).
+#[test]
+fn a_trigger_cancelled_later_in_its_request_is_answered_at_once() {
+    use simx_protocol::{Call, CallResult};
+    let server = spawn_server("empty_room");
+    let mut s = simx_tests::raw_connect(&server, "batcher");
+    let mut seq = 0;
+    let mut send = |calls: Vec<Call>| {
+        seq += 1;
+        send_request(&mut s, seq, calls);
+        read_results(&mut s, seq)
+    };
+    let start = vec![Call::Synchronous { enable: true }, Call::StartSimulation];
+    for cancel in [
+        Call::StopSimulation,
+        Call::PauseSimulation,
+        Call::Synchronous { enable: false },
+    ] {
+        send(start.clone());
+        let results = send(vec![Call::SynchronousTrigger, cancel.clone()]);
+        match &results[0] {
+            CallResult::Err(why) => assert!(why.contains("cancelled this trigger"), "{why}"),
+            ok => panic!("{cancel:?} after a trigger: the trigger gave {ok:?}"),
+        }
+        assert!(matches!(results[1], CallResult::Ok(_)), "{results:?}");
+    }
+    // And a trigger with nothing after it still steps.
+    send(start);
+    let results = send(vec![Call::SynchronousTrigger]);
+    assert!(matches!(results[..], [CallResult::Ok(_)]), "{results:?}");
+}
+
+/// Pausing answers the triggers other clients are waiting on: no step can
+/// come while paused, so they get an error rather than hang.
+#[test]
+fn pausing_answers_a_waiting_trigger() {
+    use simx_protocol::{Call, CallResult};
+    let server = spawn_server("multi_robot");
+    let mut waiting = simx_tests::raw_connect(&server, "waiting");
+    let mut other = connect(&server, "other");
+    assert_eq!(other.synchronous(true), ReturnCode::OK);
+    let mut seq = 0;
+    // Whether the trigger reaches the server before the pause is up to the
+    // scheduler; repeat until it has waited at the barrier at least once.
+    let mut answered_while_waiting = 0;
+    for _ in 0..50 {
+        seq += 1;
+        send_request(
+            &mut waiting,
+            seq,
+            vec![Call::Synchronous { enable: true }, Call::StartSimulation],
+        );
+        read_results(&mut waiting, seq);
+        seq += 1;
+        send_request(&mut waiting, seq, vec![Call::SynchronousTrigger]);
+        assert_eq!(other.pause_simulation(OpMode::OneshotWait), ReturnCode::OK);
+        match &read_results(&mut waiting, seq)[..] {
+            [CallResult::Err(why)] if why.contains("was paused") => answered_while_waiting += 1,
+            [CallResult::Err(why)] => assert!(why.contains("is paused"), "{why}"),
+            r => panic!("a trigger answered while paused: {r:?}"),
+        }
+        if answered_while_waiting > 0 {
+            break;
+        }
+    }
+    assert!(
+        answered_while_waiting > 0,
+        "the trigger never reached the barrier first"
+    );
+    assert_eq!(other.get_ping_time().0, ReturnCode::OK);
+}
