@@ -1,0 +1,71 @@
+//! Writes starting inputs for the `requests` target: request sequences a
+//! real client sends (handles, wheels, lockstep, lasers, signals, streams).
+//! `cargo run --manifest-path fuzz/Cargo.toml --bin seed_corpus`.
+
+use simx_protocol::{Call, Command, Request, WireMode};
+
+fn once(call: Call) -> Command {
+    Command {
+        call,
+        mode: WireMode::Once,
+    }
+}
+
+fn main() -> std::io::Result<()> {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/requests");
+    std::fs::create_dir_all(&dir)?;
+    let handles: Vec<Command> = [
+        "youBot",
+        "rollingJoint_fl",
+        "fastHokuyo_sensor1",
+        "youBot#0",
+    ]
+    .into_iter()
+    .map(|n| once(Call::GetObjectHandle { name: n.into() }))
+    .collect();
+    let drive = vec![
+        once(Call::Synchronous { enable: true }),
+        once(Call::SetIntegerSignal {
+            name: "handle_xy_sensor".into(),
+            value: 2,
+        }),
+        once(Call::StartSimulation),
+        once(Call::SetJointTargetVelocity {
+            joint: 3,
+            velocity: -2.0,
+        }),
+        once(Call::SynchronousTrigger),
+    ];
+    let sense = vec![
+        Command {
+            call: Call::ReadHokuyo { sensor: 6 },
+            mode: WireMode::Stream,
+        },
+        once(Call::GetObjectPosition {
+            object: 0,
+            relative_to: -1,
+        }),
+        once(Call::ReadVisionSensor { sensor: 6 }),
+        once(Call::SynchronousTrigger),
+        once(Call::StopSimulation),
+    ];
+    let seqs: [(&str, Vec<Vec<Command>>); 3] = [
+        ("handles", vec![handles.clone()]),
+        ("drive", vec![handles.clone(), drive.clone()]),
+        ("drive_and_sense", vec![handles, drive, sense]),
+    ];
+    for (name, batches) in seqs {
+        let requests: Vec<Request> = batches
+            .into_iter()
+            .enumerate()
+            .map(|(k, commands)| Request {
+                seq: k as u64 + 1,
+                commands,
+            })
+            .collect();
+        let bytes = simx_protocol::encode_frame(&requests).expect("encode");
+        // The target decodes a frame body, without the 4-byte length.
+        std::fs::write(dir.join(name), &bytes[4..])?;
+    }
+    Ok(())
+}
