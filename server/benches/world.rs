@@ -11,7 +11,7 @@ fn benches(c: &mut Criterion) {
     let mut world = World::new(scene.clone(), 1);
     c.bench_function("scan_thesis_room", |b| b.iter(|| world.scan_robot(0)));
     let mut world = World::new(scene, 1);
-    world.signals.ints.insert(HOKUYO_SIGNAL.into(), 2);
+    world.signals.set_int(HOKUYO_SIGNAL, 2);
     let fl = world.handle_of("rollingJoint_fl").unwrap();
     world.set_joint_target_velocity(fl, 3.0).unwrap();
     c.bench_function("step_with_scan_thesis_room", |b| b.iter(|| world.step()));

@@ -74,29 +74,15 @@ impl WorldCommand {
             WorldCommand::SetJointTargetVelocity { joint, velocity } => {
                 world.set_joint_target_velocity(*joint, *velocity)?
             }
-            WorldCommand::SetIntSignal { name, value } => {
-                s.ints.insert(name.clone(), *value);
-            }
-            WorldCommand::ClearIntSignal { name } => clear(&mut s.ints, name),
-            WorldCommand::SetFloatSignal { name, value } => {
-                s.floats.insert(name.clone(), *value);
-            }
-            WorldCommand::ClearFloatSignal { name } => clear(&mut s.floats, name),
-            WorldCommand::SetStringSignal { name, value } => {
-                s.strings.insert(name.clone(), value.clone());
-            }
-            WorldCommand::ClearStringSignal { name } => clear(&mut s.strings, name),
+            WorldCommand::SetIntSignal { name, value } => s.set_int(name, *value),
+            WorldCommand::ClearIntSignal { name } => s.clear_ints(name),
+            WorldCommand::SetFloatSignal { name, value } => s.set_float(name, *value),
+            WorldCommand::ClearFloatSignal { name } => s.clear_floats(name),
+            WorldCommand::SetStringSignal { name, value } => s.set_string(name, value.clone()),
+            WorldCommand::ClearStringSignal { name } => s.clear_strings(name),
             WorldCommand::Reset => *world = World::new(world.scene().clone(), world.seed()),
         }
         Ok(())
-    }
-}
-
-fn clear<V>(map: &mut std::collections::BTreeMap<String, V>, name: &str) {
-    if name.is_empty() {
-        map.clear();
-    } else {
-        map.remove(name);
     }
 }
 

@@ -453,23 +453,14 @@ impl Sim {
         old_len: Option<usize>,
     ) -> Result<()> {
         let s = &self.world.signals;
-        let count = s.ints.len() + s.floats.len() + s.strings.len();
-        if old_len.is_none() && count >= MAX_SIGNALS {
+        if old_len.is_none() && s.len() >= MAX_SIGNALS {
             return Err(Error::Limit(format!(
                 "the server holds at most {MAX_SIGNALS} signals: clear some first"
             )));
         }
-        let names: usize = s
-            .ints
-            .keys()
-            .chain(s.floats.keys())
-            .chain(s.strings.keys())
-            .map(String::len)
-            .sum();
-        let values: usize = s.strings.values().map(Vec::len).sum();
         let after = match old_len {
-            Some(old) => names + values - old + value_len,
-            None => names + values + name.len() + value_len,
+            Some(old) => s.bytes() - old + value_len,
+            None => s.bytes() + name.len() + value_len,
         };
         if after > MAX_SIGNAL_BYTES {
             return Err(Error::Limit(format!(
@@ -545,19 +536,22 @@ impl Sim {
                 })
             }
             Call::GetIntegerSignal { name } => {
-                Value::Int(*w.signals.ints.get(name).ok_or_else(|| Error::NoSignal {
+                Value::Int(*w.signals.ints().get(name).ok_or_else(|| Error::NoSignal {
                     kind: "integer",
                     name: name.clone(),
                 })?)
             }
-            Call::GetFloatSignal { name } => {
-                Value::Float(*w.signals.floats.get(name).ok_or_else(|| Error::NoSignal {
-                    kind: "float",
-                    name: name.clone(),
-                })?)
-            }
+            Call::GetFloatSignal { name } => Value::Float(
+                *w.signals
+                    .floats()
+                    .get(name)
+                    .ok_or_else(|| Error::NoSignal {
+                        kind: "float",
+                        name: name.clone(),
+                    })?,
+            ),
             Call::GetStringSignal { name } => {
-                Value::Bytes(w.signals.strings.get(name).cloned().ok_or_else(|| {
+                Value::Bytes(w.signals.strings().get(name).cloned().ok_or_else(|| {
                     Error::NoSignal {
                         kind: "string",
                         name: name.clone(),
@@ -565,7 +559,7 @@ impl Sim {
                 })?)
             }
             Call::SetIntegerSignal { name, value } => {
-                let old = self.world.signals.ints.contains_key(name).then_some(0);
+                let old = self.world.signals.ints().contains_key(name).then_some(0);
                 self.check_signal_room(name, 0, old)?;
                 return self.apply(
                     client,
@@ -585,7 +579,7 @@ impl Sim {
                         value: *value,
                     });
                 }
-                let old = self.world.signals.floats.contains_key(name).then_some(0);
+                let old = self.world.signals.floats().contains_key(name).then_some(0);
                 self.check_signal_room(name, 0, old)?;
                 return self.apply(
                     client,
@@ -602,7 +596,7 @@ impl Sim {
                 )
             }
             Call::SetStringSignal { name, value } => {
-                let old = self.world.signals.strings.get(name).map(Vec::len);
+                let old = self.world.signals.strings().get(name).map(Vec::len);
                 self.check_signal_room(name, value.len(), old)?;
                 return self.apply(
                     client,

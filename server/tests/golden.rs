@@ -22,7 +22,7 @@ fn scripted_digests() -> Vec<String> {
     let scene = Arc::new(simx_scenes::parse_scene(&text, "multi_robot.toml").unwrap());
     assert!(scene.laser.noise);
     let mut world = World::new(scene.clone(), 7);
-    world.signals.ints.insert(HOKUYO_SIGNAL.into(), 2);
+    world.signals.set_int(HOKUYO_SIGNAL, 2);
     let mut out = Vec::new();
     for step in 0..1500u32 {
         if step % 50 == 0 {

@@ -100,7 +100,7 @@ fn mutated_scenes_load_and_run_or_fail_with_a_located_error() {
                     loaded += 1;
                     let _ = GroundTruth::rasterise(&scene, GridSpec::thesis());
                     let mut world = World::new(Arc::new(scene), 1);
-                    world.signals.ints.insert(HOKUYO_SIGNAL.into(), 2);
+                    world.signals.set_int(HOKUYO_SIGNAL, 2);
                     for _ in 0..3 {
                         world.step();
                     }

@@ -7,6 +7,7 @@
 //! simx-bench scan     [--obstacles N] [--field M] [--scans K] [--seed S]
 //! simx-bench lockstep [--scene NAME|FILE] [--clients N] [--steps K] [--seed S] [--spin-us U]
 //! simx-bench churn    [--connections N]
+//! simx-bench signals  [--signals N] [--updates K]
 //! simx-bench replay   [--scene NAME|FILE] [--steps K]
 //! ```
 
@@ -31,6 +32,7 @@ const USAGE: &str =
        simx-bench scan     [--obstacles N] [--field M] [--scans K] [--seed S]
        simx-bench lockstep [--scene NAME|FILE] [--clients N] [--steps K] [--seed S] [--spin-us U]
        simx-bench churn    [--connections N]
+       simx-bench signals  [--signals N] [--updates K]
        simx-bench replay   [--scene NAME|FILE] [--steps K]";
 
 const HELP: &str = "
@@ -48,6 +50,8 @@ last line of stdout.
   churn     N connects and disconnects; server memory and open descriptors
             [--connections 10000]
   replay    record a run, then replay it checking every digest [--steps 10000]
+  signals   a server holding N integer signals answers one request of K
+            updates to them [--signals 65000 --updates 10000]
 
 --seed S seeds every bench [1]; --spin-us U sets how long a lockstep client
 spins before it sleeps on a reply [100, or 0 on one core].
@@ -63,6 +67,8 @@ struct Args {
     scans: usize,
     clients: usize,
     connections: usize,
+    signals: usize,
+    updates: usize,
     seed: u64,
     spin_us: Option<u64>,
 }
@@ -89,6 +95,8 @@ fn run() -> anyhow::Result<()> {
         scans: 2000,
         clients: 1,
         connections: 10_000,
+        signals: 65_000,
+        updates: 10_000,
         seed: 1,
         spin_us: None,
     };
@@ -102,6 +110,8 @@ fn run() -> anyhow::Result<()> {
             "--scans" => a.scans = parse(&flag, it.next())?,
             "--clients" => a.clients = parse(&flag, it.next())?,
             "--connections" => a.connections = parse(&flag, it.next())?,
+            "--signals" => a.signals = parse(&flag, it.next())?,
+            "--updates" => a.updates = parse(&flag, it.next())?,
             "--seed" => a.seed = parse(&flag, it.next())?,
             "--spin-us" => a.spin_us = Some(parse(&flag, it.next())?),
             "-h" | "--help" => {
@@ -117,6 +127,7 @@ fn run() -> anyhow::Result<()> {
         "lockstep" => lockstep_bench(&a)?,
         "churn" => churn_bench(&a)?,
         "replay" => replay_bench(&a)?,
+        "signals" => signals_bench(&a)?,
         "-h" | "--help" => {
             println!("{USAGE}\n{HELP}");
             return Ok(());
@@ -147,7 +158,7 @@ fn world_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
     let base = simx_scenes::load(&a.scene)?;
     let scene = Arc::new(base.with_robots(a.robots, a.seed)?);
     let mut world = World::new(scene.clone(), a.seed);
-    world.signals.ints.insert(HOKUYO_SIGNAL.into(), 2);
+    world.signals.set_int(HOKUYO_SIGNAL, 2);
     let mut rng = ChaCha8Rng::seed_from_u64(a.seed);
     for r in &scene.robots {
         let suffix = r.name_suffix();
@@ -548,6 +559,57 @@ fn replay_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
 
 /// Connect and disconnect `--connections` times, printing the server
 /// process's resident memory along the way (the server runs in-process).
+/// Set the integer signals `range` in one request, each to its index, and
+/// wait for the answer; returns how long that took.
+fn set_signals(simx: &mut Simx, range: std::ops::Range<usize>) -> anyhow::Result<Duration> {
+    simx.pause_communication(true);
+    for k in range {
+        simx.set_integer_signal(&format!("signal{k:07}"), k as i32, OpMode::Oneshot);
+    }
+    let t = Instant::now();
+    simx.pause_communication(false);
+    // Answered after the batch, which the server takes first.
+    let (rc, _) = simx.get_ping_time();
+    if rc != ReturnCode::OK {
+        bail!("ping after a batch of signals: {rc:?}");
+    }
+    Ok(t.elapsed())
+}
+
+fn signals_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
+    let scene = Arc::new(simx_scenes::load(&a.scene)?);
+    let mut config = ServerConfig::new(scene);
+    config.sim.pacing = Pacing::Sync;
+    let server = EmbeddedServer::start(config)?;
+    let addr = server.addr().to_string();
+    let mut simx = Simx::start(&addr, false, Duration::from_secs(60), "signals")?;
+    for start in (0..a.signals).step_by(5000) {
+        set_signals(&mut simx, start..(start + 5000).min(a.signals))?;
+    }
+    let updates = a.updates.min(a.signals).max(1);
+    let elapsed = set_signals(&mut simx, 0..updates)?;
+    let last = updates - 1;
+    let (rc, value) = simx.get_integer_signal(&format!("signal{last:07}"), OpMode::OneshotWait);
+    if rc != ReturnCode::OK || value != last as i32 {
+        bail!("signal {last} reads {value} ({rc:?})");
+    }
+    simx.finish();
+    server.stop()?;
+    let per_update_us = elapsed.as_secs_f64() * 1e6 / updates as f64;
+    eprintln!(
+        "signals: one request of {updates} updates among {} signals answered in {:.2} ms ({per_update_us:.2} us per update)",
+        a.signals,
+        elapsed.as_secs_f64() * 1e3
+    );
+    Ok(json!({
+        "bench": "signals",
+        "signals": a.signals,
+        "updates": updates,
+        "request_ms": elapsed.as_secs_f64() * 1e3,
+        "update_us": per_update_us,
+    }))
+}
+
 fn churn_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
     let scene = Arc::new(simx_scenes::load(&a.scene)?);
     let mut config = ServerConfig::new(scene);

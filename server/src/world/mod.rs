@@ -10,7 +10,10 @@ pub mod grid;
 pub mod objects;
 pub mod raycast;
 pub mod reference;
+pub mod signals;
 pub mod youbot;
+
+pub use signals::Signals;
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -67,17 +70,6 @@ pub struct Scan {
     pub yaw: f64,
     /// Distance from the sensor origin per beam, metres; the maximum range where nothing was hit.
     pub ranges: Vec<f64>,
-}
-
-/// The three signal namespaces, as in V-REP.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Signals {
-    /// Integer signals.
-    pub ints: BTreeMap<String, i32>,
-    /// Float signals.
-    pub floats: BTreeMap<String, f64>,
-    /// String signals (raw bytes).
-    pub strings: BTreeMap<String, Vec<u8>>,
 }
 
 /// The simulated world.
@@ -347,13 +339,13 @@ impl World {
             self.move_robot(i, dt);
         }
         self.steps += 1;
-        let mode = self.signals.ints.get(HOKUYO_SIGNAL).copied().unwrap_or(0);
+        let mode = self.signals.ints().get(HOKUYO_SIGNAL).copied().unwrap_or(0);
         if mode >= 1 {
             for i in 0..self.robots.len() {
                 self.scan_robot(i);
             }
             if mode == 1 {
-                self.signals.ints.insert(HOKUYO_SIGNAL.to_string(), 0);
+                self.signals.set_int(HOKUYO_SIGNAL, 0);
             }
         }
     }
@@ -553,18 +545,18 @@ impl World {
                 }
             }
         }
-        h.u64(self.signals.ints.len() as u64);
-        for (k, v) in &self.signals.ints {
+        h.u64(self.signals.ints().len() as u64);
+        for (k, v) in self.signals.ints() {
             h.bytes(k.as_bytes());
             h.u64(*v as i64 as u64);
         }
-        h.u64(self.signals.floats.len() as u64);
-        for (k, v) in &self.signals.floats {
+        h.u64(self.signals.floats().len() as u64);
+        for (k, v) in self.signals.floats() {
             h.bytes(k.as_bytes());
             h.f64(*v);
         }
-        h.u64(self.signals.strings.len() as u64);
-        for (k, v) in &self.signals.strings {
+        h.u64(self.signals.strings().len() as u64);
+        for (k, v) in self.signals.strings() {
             h.bytes(k.as_bytes());
             h.bytes(v);
         }

@@ -114,7 +114,7 @@ fn relative_frames_of_the_hokuyo_sensors() {
 
 fn scripted_run(scene: Arc<Scene>, seed: u64, steps: usize) -> Vec<u64> {
     let mut w = World::new(scene, seed);
-    w.signals.ints.insert(HOKUYO_SIGNAL.into(), 2);
+    w.signals.set_int(HOKUYO_SIGNAL, 2);
     let names: Vec<String> = w
         .scene()
         .robots
