@@ -16,7 +16,7 @@ fuzz_target!(|data: &[u8]| {
         Ok(scene) => {
             let _ = GroundTruth::rasterise(&scene, GridSpec::thesis());
             let mut world = World::new(Arc::new(scene), 1);
-            world.signals.ints.insert(HOKUYO_SIGNAL.into(), 2);
+            world.signals.set_int(HOKUYO_SIGNAL, 2);
             for _ in 0..2 {
                 world.step();
             }

@@ -1,8 +1,11 @@
-//! Writes starting inputs for the `requests` target: request sequences a
-//! real client sends (handles, wheels, lockstep, lasers, signals, streams).
+//! Writes starting inputs for the `requests` target (request sequences a
+//! real client sends: handles, wheels, lockstep, lasers, signals, streams)
+//! and the `replies` target (replies a real server sends).
 //! `cargo run --manifest-path fuzz/Cargo.toml --bin seed_corpus`.
 
-use simx_protocol::{Call, Command, Request, WireMode};
+use simx_protocol::{
+    Call, CallResult, Command, Reply, ReplyHeader, Request, ServerFrame, Value, WireMode,
+};
 
 fn once(call: Call) -> Command {
     Command {
@@ -67,5 +70,32 @@ fn main() -> std::io::Result<()> {
         // The target decodes a frame body, without the 4-byte length.
         std::fs::write(dir.join(name), &bytes[4..])?;
     }
+    let dir = dir.with_file_name("replies");
+    std::fs::create_dir_all(&dir)?;
+    let header = ReplyHeader {
+        step: 1,
+        sim_time_ms: 50,
+        server_state: 1,
+        digest: 7,
+    };
+    let reply = |seq: u64, results: Vec<CallResult>| {
+        ServerFrame::Reply(Reply {
+            seq,
+            header,
+            results,
+            streams: Vec::new(),
+        })
+    };
+    let frames = vec![
+        reply(1, vec![CallResult::Ok(Value::Handle(3))]),
+        reply(2, vec![CallResult::Ok(Value::None); 4]),
+        reply(3, vec![CallResult::Ok(Value::Vec3([1.0, 2.0, 0.1]))]),
+        reply(4, vec![CallResult::Err("no such object".into())]),
+        ServerFrame::Fatal {
+            reason: "fuzz".into(),
+        },
+    ];
+    let bytes = simx_protocol::encode_frame(&frames).expect("encode");
+    std::fs::write(dir.join("replies"), &bytes[4..])?;
     Ok(())
 }
