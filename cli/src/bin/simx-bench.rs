@@ -138,6 +138,17 @@ fn run() -> anyhow::Result<()> {
     Ok(())
 }
 
+/// A server for `scene` that steps only on triggers, with `tweak` applied to its settings.
+fn sync_server(
+    scene: Arc<Scene>,
+    tweak: impl FnOnce(&mut ServerConfig),
+) -> anyhow::Result<EmbeddedServer> {
+    let mut config = ServerConfig::new(scene);
+    config.sim.pacing = Pacing::Sync;
+    tweak(&mut config);
+    Ok(EmbeddedServer::start(config)?)
+}
+
 fn median_us(mut samples: Vec<f64>) -> f64 {
     if samples.is_empty() {
         return f64::NAN;
@@ -388,10 +399,9 @@ fn lockstep_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
     }
     let base = simx_scenes::load(&a.scene)?;
     let scene = Arc::new(base.with_robots(a.clients, a.seed)?);
-    let mut config = ServerConfig::new(scene.clone());
-    config.sim.pacing = Pacing::Sync;
-    config.sim.client_timeout = Duration::from_secs(30);
-    let server = EmbeddedServer::start(config)?;
+    let server = sync_server(scene.clone(), |c| {
+        c.sim.client_timeout = Duration::from_secs(30)
+    })?;
     let addr = server.addr().to_string();
     let ready = Arc::new(Barrier::new(a.clients + 1));
     let workers: Vec<_> = scene
@@ -524,10 +534,7 @@ fn replay_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
     let dir = std::env::temp_dir().join(format!("simx-bench-replay-{}", std::process::id()));
     std::fs::create_dir_all(&dir)?;
     let file = dir.join("run.simxrec");
-    let mut config = ServerConfig::new(scene.clone());
-    config.sim.pacing = Pacing::Sync;
-    config.sim.record = Some(file.clone());
-    let server = EmbeddedServer::start(config)?;
+    let server = sync_server(scene.clone(), |c| c.sim.record = Some(file.clone()))?;
     let addr = server.addr().to_string();
     let ready = Barrier::new(1);
     let t0 = Instant::now();
@@ -577,10 +584,7 @@ fn set_signals(simx: &mut Simx, range: std::ops::Range<usize>) -> anyhow::Result
 }
 
 fn signals_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
-    let scene = Arc::new(simx_scenes::load(&a.scene)?);
-    let mut config = ServerConfig::new(scene);
-    config.sim.pacing = Pacing::Sync;
-    let server = EmbeddedServer::start(config)?;
+    let server = sync_server(Arc::new(simx_scenes::load(&a.scene)?), |_| {})?;
     let addr = server.addr().to_string();
     let mut simx = Simx::start(&addr, false, Duration::from_secs(60), "signals")?;
     for start in (0..a.signals).step_by(5000) {
@@ -611,10 +615,7 @@ fn signals_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
 }
 
 fn churn_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
-    let scene = Arc::new(simx_scenes::load(&a.scene)?);
-    let mut config = ServerConfig::new(scene);
-    config.sim.pacing = Pacing::Sync;
-    let server = EmbeddedServer::start(config)?;
+    let server = sync_server(Arc::new(simx_scenes::load(&a.scene)?), |_| {})?;
     let addr = server.addr().to_string();
     let mut samples = Vec::new();
     let t0 = Instant::now();
