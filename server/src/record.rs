@@ -120,7 +120,10 @@ pub enum RecordEntry {
     },
 }
 
-const RECORD_VERSION: u32 = 1;
+/// Bumped whenever the simulation's arithmetic changes, so that an older
+/// record is refused by name instead of "diverging" at its first step
+/// (2: transcendental functions from libm).
+const RECORD_VERSION: u32 = 2;
 
 /// Writes a record as the server runs.
 #[derive(Debug)]

@@ -3,8 +3,9 @@
 //!
 //! A change that alters the simulation on purpose (kinematics, collision,
 //! the laser, the noise model) changes these digests; regenerate them with
-//! `SIMX_BLESS=1 cargo test -p simx-server --test golden` and say why in the
-//! commit. A change that was not meant to alter the simulation must leave
+//! `SIMX_BLESS=1 cargo test -p simx-server --test golden`, bump
+//! `RECORD_VERSION` in `server/src/record.rs` (older records cannot replay
+//! to the new digests), and say why in the commit. A change that was not meant to alter the simulation must leave
 //! them as they are.
 
 use std::sync::Arc;
