@@ -1,6 +1,7 @@
 //! Writes starting inputs for the `requests` target (request sequences a
 //! real client sends: handles, wheels, lockstep, lasers, signals, streams)
-//! and the `replies` target (replies a real server sends).
+//! the `replies` target (replies a real server sends) and the `records`
+//! target (a short record of a real run).
 //! `cargo run --manifest-path fuzz/Cargo.toml --bin seed_corpus`.
 
 use simx_protocol::{
@@ -97,5 +98,46 @@ fn main() -> std::io::Result<()> {
     ];
     let bytes = simx_protocol::encode_frame(&frames).expect("encode");
     std::fs::write(dir.join("replies"), &bytes[4..])?;
-    Ok(())
+
+    let dir = dir.with_file_name("records");
+    std::fs::create_dir_all(&dir)?;
+    record(&dir.join("multi_robot"))
+}
+
+/// Record a few steps of `multi_robot` with the lasers on and a robot driving.
+fn record(path: &std::path::Path) -> std::io::Result<()> {
+    use simx_server::record::{RecordEntry, Recorder, WorldCommand};
+    use simx_server::world::{World, HOKUYO_SIGNAL};
+    let fail = |e: simx_server::Error| std::io::Error::other(e.to_string());
+    let scene = std::sync::Arc::new(simx_scenes::builtin("multi_robot").expect("shipped scene"));
+    let mut world = World::new(scene, 3);
+    let mut rec = Recorder::create(path, &world).map_err(fail)?;
+    let commands = [
+        WorldCommand::SetIntSignal {
+            name: HOKUYO_SIGNAL.into(),
+            value: 2,
+        },
+        WorldCommand::SetJointTargetVelocity {
+            joint: world.handle_of("rollingJoint_fl").map_err(fail)?,
+            velocity: -2.0,
+        },
+    ];
+    for command in commands {
+        command.apply(&mut world).map_err(fail)?;
+        let entry = RecordEntry::Apply {
+            step: world.steps(),
+            client: 1,
+            command,
+        };
+        rec.write(&entry).map_err(fail)?;
+    }
+    for _ in 0..5 {
+        world.step();
+        let entry = RecordEntry::Step {
+            step: world.steps(),
+            digest: world.digest(),
+        };
+        rec.write(&entry).map_err(fail)?;
+    }
+    rec.flush().map_err(fail)
 }
