@@ -564,8 +564,6 @@ fn replay_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
     }))
 }
 
-/// Connect and disconnect `--connections` times, printing the server
-/// process's resident memory along the way (the server runs in-process).
 /// Set the integer signals `range` in one request, each to its index, and
 /// wait for the answer; returns how long that took.
 fn set_signals(simx: &mut Simx, range: std::ops::Range<usize>) -> anyhow::Result<Duration> {
@@ -583,6 +581,8 @@ fn set_signals(simx: &mut Simx, range: std::ops::Range<usize>) -> anyhow::Result
     Ok(t.elapsed())
 }
 
+/// Fill a server with `--signals` integer signals, then time one request
+/// of `--updates` updates to them.
 fn signals_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
     let server = sync_server(Arc::new(simx_scenes::load(&a.scene)?), |_| {})?;
     let addr = server.addr().to_string();
@@ -614,6 +614,8 @@ fn signals_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
     }))
 }
 
+/// Connect and disconnect `--connections` times, printing the server
+/// process's resident memory along the way (the server runs in-process).
 fn churn_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
     let server = sync_server(Arc::new(simx_scenes::load(&a.scene)?), |_| {})?;
     let addr = server.addr().to_string();
