@@ -330,16 +330,7 @@ impl Sim {
                 trigger_index = Some(i);
             }
             // Only getters return large values, so dropping one undoes nothing.
-            match budget.checked_sub(result_size(&res)) {
-                Some(left) => {
-                    budget = left;
-                    results.push(res);
-                }
-                None => {
-                    budget = 0;
-                    results.push(CallResult::Err(reply_full()));
-                }
-            }
+            results.push(charge(&mut budget, res));
         }
         if let Some(i) = trigger_index {
             // A later call of the same request (stop, pause, synchronous(false))
@@ -705,18 +696,11 @@ impl Sim {
             if c.streams_sent_step != Some(now) && !c.streams.is_empty() {
                 let calls = c.streams.clone();
                 for call in calls {
-                    let mut res = match self.call(client, &call) {
+                    let res = match self.call(client, &call) {
                         Ok(v) => CallResult::Ok(v),
                         Err(e) => CallResult::Err(e.to_string()),
                     };
-                    match budget.checked_sub(result_size(&res)) {
-                        Some(left) => budget = left,
-                        None => {
-                            budget = 0;
-                            res = CallResult::Err(reply_full());
-                        }
-                    }
-                    streams.push((call, res));
+                    streams.push((call, charge(&mut budget, res)));
                 }
             }
         }
@@ -883,6 +867,21 @@ fn reply_full() -> String {
         "the reply would pass {} MiB: ask for less in one request",
         REPLY_BUDGET >> 20
     )
+}
+
+/// Charge `result` to what is left of a reply's `budget` (bytes). A result
+/// that does not fit becomes a reply-full error and leaves no budget.
+fn charge(budget: &mut usize, result: CallResult) -> CallResult {
+    match budget.checked_sub(result_size(&result)) {
+        Some(left) => {
+            *budget = left;
+            result
+        }
+        None => {
+            *budget = 0;
+            CallResult::Err(reply_full())
+        }
+    }
 }
 
 /// An upper estimate of the encoded size of a result, bytes.
