@@ -18,6 +18,8 @@ use simx_scenes::{GridSpec, GroundTruth, Scene, Vec2};
 
 use crate::error::{ClientError, Result};
 use crate::mapping::{Cell, OccupancyGrid};
+// MATLAB's name for it, as in the thesis code.
+use crate::planning::dist as pdist;
 use crate::planning::{grid_frontiers, randi, thesis_candidates, thesis_mesh, Prm};
 use crate::remote::Simx;
 use crate::trs::{
@@ -256,11 +258,6 @@ impl Stage {
 pub fn angdiff(a: f64, b: f64) -> f64 {
     use std::f64::consts::PI;
     (a - b + PI).rem_euclid(2.0 * PI) - PI
-}
-
-fn pdist(a: Vec2, b: Vec2) -> f64 {
-    let (dx, dy) = (a[0] - b[0], a[1] - b[1]);
-    (dx * dx + dy * dy).sqrt()
 }
 
 /// Share of `reachable` cells the map marks free.

@@ -217,7 +217,8 @@ pub struct Prm {
     adjacency: Vec<Vec<(usize, u64)>>,
 }
 
-fn dist(a: Vec2, b: Vec2) -> f64 {
+/// Euclidean distance between two points, metres.
+pub(crate) fn dist(a: Vec2, b: Vec2) -> f64 {
     let (dx, dy) = (a[0] - b[0], a[1] - b[1]);
     (dx * dx + dy * dy).sqrt()
 }

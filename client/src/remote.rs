@@ -353,7 +353,7 @@ impl Link {
 
     fn finish(&mut self) {
         self.finished = true;
-        if self.stream.is_some() && self.lost.is_none() && !self.outbox.is_empty() {
+        if self.connected() && !self.outbox.is_empty() {
             let _ = self.send_outbox();
         }
         if let Some(s) = self.stream.take() {
@@ -547,7 +547,7 @@ impl Link {
     /// the replies that have arrived, and, a cycle after the previous send,
     /// send what is queued (or an empty message while streams are active).
     fn pump(&mut self) -> Result<()> {
-        if self.stream.is_none() || self.lost.is_some() {
+        if !self.connected() {
             return Ok(());
         }
         // Like the communication thread, look at the socket once per cycle:
