@@ -26,11 +26,14 @@ pub struct ServerConfig {
     pub max_clients: usize,
     /// Time a new connection has to send its handshake.
     pub handshake_timeout: Duration,
+    /// Longest a connection waits for the client to take any byte of its
+    /// replies; a client that stops reading is dropped.
+    pub stall_timeout: Duration,
 }
 
 impl ServerConfig {
     /// Defaults for a scene: real-time pacing, barrier lockstep, 10 s client
-    /// time-out, 1024 clients.
+    /// time-out, 1024 clients, 10 s for a handshake and for a stalled write.
     pub fn new(scene: Arc<simx_scenes::Scene>) -> ServerConfig {
         ServerConfig {
             sim: SimConfig {
@@ -45,6 +48,7 @@ impl ServerConfig {
             },
             max_clients: 1024,
             handshake_timeout: Duration::from_secs(10),
+            stall_timeout: Duration::from_secs(10),
         }
     }
 }
@@ -94,6 +98,7 @@ pub async fn run(
                     scene: scene_name.clone(),
                     time_step,
                     handshake_timeout: config.handshake_timeout,
+                    stall_timeout: config.stall_timeout,
                 };
                 let span = info_span!("client", id, %peer);
                 tasks.spawn(async move {
@@ -142,6 +147,7 @@ struct Connection {
     scene: String,
     time_step: f64,
     handshake_timeout: Duration,
+    stall_timeout: Duration,
 }
 
 /// Reads client frames off one connection into a buffer of its own, so the
@@ -247,48 +253,91 @@ impl FrameReader {
     }
 }
 
-async fn write_frame(wr: &mut tokio::net::tcp::OwnedWriteHalf, frame: &ServerFrame) -> Result<()> {
-    let bytes = simx_protocol::encode_frame(frame).map_err(|e| Error::Protocol(e.to_string()))?;
-    wr.write_all(&bytes).await?;
-    Ok(())
+/// The write half of a connection. Every write must make progress within
+/// `stall_timeout`: a client that stops reading its replies is dropped,
+/// rather than holding its task, its slot and its unsent replies for as
+/// long as it keeps the socket open.
+struct FrameWriter {
+    wr: tokio::net::tcp::OwnedWriteHalf,
+    stall_timeout: Duration,
+}
+
+impl FrameWriter {
+    async fn write_all(&mut self, mut bytes: &[u8]) -> Result<()> {
+        while !bytes.is_empty() {
+            let written = tokio::time::timeout(self.stall_timeout, self.wr.write(bytes))
+                .await
+                .map_err(|_| {
+                    Error::Protocol(format!(
+                        "the client took no reply bytes for {:?}: dropped",
+                        self.stall_timeout
+                    ))
+                })??;
+            if written == 0 {
+                return Err(std::io::Error::from(std::io::ErrorKind::WriteZero).into());
+            }
+            bytes = &bytes[written..];
+        }
+        Ok(())
+    }
+
+    async fn write_frame(&mut self, frame: &ServerFrame) -> Result<()> {
+        let bytes =
+            simx_protocol::encode_frame(frame).map_err(|e| Error::Protocol(e.to_string()))?;
+        self.write_all(&bytes).await
+    }
+
+    /// The connection's last words: the replies still in `out`, then `last`.
+    async fn write_last(&mut self, out: &mut Vec<u8>, last: &ServerFrame) {
+        if simx_protocol::encode_frame_into(last, out).is_err() {
+            tracing::warn!("could not encode the final frame");
+        }
+        if let Err(e) = self.write_all(out).await {
+            info!(error = %e, "could not send the last frames");
+        }
+        out.clear();
+    }
 }
 
 impl Connection {
+    fn writer(&self, wr: tokio::net::tcp::OwnedWriteHalf) -> FrameWriter {
+        FrameWriter {
+            wr,
+            stall_timeout: self.stall_timeout,
+        }
+    }
+
     async fn refuse(&self, stream: TcpStream, reason: &str) {
-        let (_, mut wr) = stream.into_split();
-        let _ = write_frame(
-            &mut wr,
-            &ServerFrame::Refused {
+        let (_, wr) = stream.into_split();
+        let mut wr = self.writer(wr);
+        let _ = wr
+            .write_frame(&ServerFrame::Refused {
                 reason: reason.into(),
-            },
-        )
-        .await;
+            })
+            .await;
     }
 
     async fn serve(mut self, stream: TcpStream) -> Result<()> {
         stream.set_nodelay(true)?;
-        let (rd, mut wr) = stream.into_split();
+        let (rd, wr) = stream.into_split();
+        let mut wr = self.writer(wr);
         let mut rd = FrameReader::new(rd);
         let hello = match tokio::time::timeout(self.handshake_timeout, rd.next()).await {
             Err(_) => {
                 let reason = "no handshake within the time-out".to_string();
-                let _ = write_frame(
-                    &mut wr,
-                    &ServerFrame::Fatal {
+                let _ = wr
+                    .write_frame(&ServerFrame::Fatal {
                         reason: reason.clone(),
-                    },
-                )
-                .await;
+                    })
+                    .await;
                 return Err(Error::Protocol(reason));
             }
             Ok(Err(e)) => {
-                let _ = write_frame(
-                    &mut wr,
-                    &ServerFrame::Fatal {
+                let _ = wr
+                    .write_frame(&ServerFrame::Fatal {
                         reason: e.to_string(),
-                    },
-                )
-                .await;
+                    })
+                    .await;
                 return Err(e);
             }
             Ok(Ok(None)) => return Ok(()),
@@ -313,7 +362,7 @@ impl Connection {
                 let refused = ServerFrame::Refused {
                     reason: reason.clone(),
                 };
-                write_frame(&mut wr, &refused).await?;
+                wr.write_frame(&refused).await?;
                 return Err(Error::Protocol(reason));
             }
         };
@@ -327,19 +376,16 @@ impl Connection {
             })
             .is_err()
         {
-            write_frame(&mut wr, &ServerFrame::Shutdown).await?;
+            wr.write_frame(&ServerFrame::Shutdown).await?;
             return Ok(());
         }
         info!(%name, peer = %self.peer, "handshake done");
-        write_frame(
-            &mut wr,
-            &ServerFrame::Welcome {
-                version: PROTOCOL_VERSION,
-                client_id: self.id,
-                scene: self.scene.clone(),
-                time_step: self.time_step,
-            },
-        )
+        wr.write_frame(&ServerFrame::Welcome {
+            version: PROTOCOL_VERSION,
+            client_id: self.id,
+            scene: self.scene.clone(),
+            time_step: self.time_step,
+        })
         .await?;
         let result = self.serve_requests(&mut rd, &mut wr, &mut kill_rx).await;
         let _ = self.sim.send(SimMsg::Disconnect { client: self.id });
@@ -349,7 +395,7 @@ impl Connection {
     async fn serve_requests(
         &mut self,
         rd: &mut FrameReader,
-        wr: &mut tokio::net::tcp::OwnedWriteHalf,
+        wr: &mut FrameWriter,
         kill: &mut watch::Receiver<bool>,
     ) -> Result<()> {
         // Encoded replies not yet written; always empty while waiting for the network.
@@ -367,11 +413,11 @@ impl Connection {
                 f = rd.next() => f,
                 _ = kill.changed() => {
                     let reason = "dropped by the server: no trigger within the client time-out".into();
-                    write_last(wr, &mut out, &ServerFrame::Fatal { reason }).await;
+                    wr.write_last(&mut out, &ServerFrame::Fatal { reason }).await;
                     return Ok(());
                 }
                 _ = self.stop.changed() => {
-                    write_last(wr, &mut out, &ServerFrame::Shutdown).await;
+                    wr.write_last(&mut out, &ServerFrame::Shutdown).await;
                     return Ok(());
                 }
             };
@@ -386,14 +432,14 @@ impl Connection {
                     let fatal = ServerFrame::Fatal {
                         reason: reason.clone(),
                     };
-                    write_last(wr, &mut out, &fatal).await;
+                    wr.write_last(&mut out, &fatal).await;
                     return Err(Error::Protocol(reason));
                 }
                 Err(e) => {
                     let fatal = ServerFrame::Fatal {
                         reason: e.to_string(),
                     };
-                    write_last(wr, &mut out, &fatal).await;
+                    wr.write_last(&mut out, &fatal).await;
                     return Err(e);
                 }
             };
@@ -407,7 +453,7 @@ impl Connection {
                 })
                 .is_err()
             {
-                write_last(wr, &mut out, &ServerFrame::Shutdown).await;
+                wr.write_last(&mut out, &ServerFrame::Shutdown).await;
                 return Ok(());
             }
             let reply = tokio::select! {
@@ -416,13 +462,12 @@ impl Connection {
                 _ = self.stop.changed() => ServerFrame::Shutdown,
             };
             if !matches!(reply, ServerFrame::Reply(_)) {
-                write_last(wr, &mut out, &reply).await;
+                wr.write_last(&mut out, &reply).await;
                 return Ok(());
             }
             if let Err(e) = simx_protocol::encode_frame_into(&reply, &mut out) {
                 let reason = format!("cannot send the reply: {e}");
-                write_last(
-                    wr,
+                wr.write_last(
                     &mut out,
                     &ServerFrame::Fatal {
                         reason: reason.clone(),
@@ -439,19 +484,6 @@ impl Connection {
             }
         }
     }
-}
-
-/// The connection's last words: the replies still in `out`, then `last`.
-async fn write_last(
-    wr: &mut tokio::net::tcp::OwnedWriteHalf,
-    out: &mut Vec<u8>,
-    last: &ServerFrame,
-) {
-    if simx_protocol::encode_frame_into(last, out).is_err() {
-        tracing::warn!("could not encode the final frame");
-    }
-    let _ = wr.write_all(out).await;
-    out.clear();
 }
 
 /// Counts a connection as active while it lives.

@@ -1,0 +1,157 @@
+//! The server's guards on connections: a handshake time-out, a cap on
+//! clients, and dropping a client that stops reading its replies. Each
+//! leaves the other clients served.
+
+use std::io::{Read, Write};
+use std::time::{Duration, Instant};
+
+use simx_client::{OpMode, ReturnCode};
+use simx_protocol::{
+    encode_frame, read_frame, Call, ClientFrame, Command, ProtocolError, Request, ServerFrame,
+    WireMode,
+};
+use simx_tests::{connect, raw_connect, spawn_with};
+
+/// Read frames until the server closes the connection; the frames read.
+/// A reset (the server closed with our requests unread) ends it too.
+fn frames_until_closed(s: &mut std::net::TcpStream) -> Vec<ServerFrame> {
+    let mut frames = Vec::new();
+    loop {
+        match read_frame::<ServerFrame, _>(s) {
+            Ok(Some(f)) => frames.push(f),
+            Ok(None) => return frames,
+            Err(ProtocolError::Truncated) => return frames,
+            Err(ProtocolError::Io(e)) if e.kind() == std::io::ErrorKind::ConnectionReset => {
+                return frames
+            }
+            Err(e) => panic!("the connection must end, not fail otherwise: {e}"),
+        }
+    }
+}
+
+#[test]
+fn a_silent_connection_gets_a_fatal_frame_after_the_handshake_time_out() {
+    let server = spawn_with("empty_room", |c| {
+        c.handshake_timeout = Duration::from_millis(300)
+    });
+    let mut bystander = connect(&server, "bystander");
+    let mut silent = std::net::TcpStream::connect(server.addr()).unwrap();
+    silent
+        .set_read_timeout(Some(Duration::from_secs(10)))
+        .unwrap();
+    let asked = Instant::now();
+    let frames = frames_until_closed(&mut silent);
+    assert!(asked.elapsed() >= Duration::from_millis(300));
+    match frames.as_slice() {
+        [ServerFrame::Fatal { reason }] => assert!(reason.contains("handshake"), "{reason}"),
+        other => panic!("expected one Fatal frame, got {other:?}"),
+    }
+    assert_eq!(bystander.get_ping_time().0, ReturnCode::OK);
+}
+
+#[test]
+fn a_full_server_refuses_with_a_reason_and_frees_the_slot_of_a_leaver() {
+    let server = spawn_with("empty_room", |c| c.max_clients = 2);
+    let mut first = connect(&server, "first");
+    let mut second = connect(&server, "second");
+    let mut third = std::net::TcpStream::connect(server.addr()).unwrap();
+    third
+        .set_read_timeout(Some(Duration::from_secs(10)))
+        .unwrap();
+    match frames_until_closed(&mut third).as_slice() {
+        [ServerFrame::Refused { reason }] => assert!(reason.contains("server full"), "{reason}"),
+        other => panic!("expected a refusal, got {other:?}"),
+    }
+    assert_eq!(first.get_ping_time().0, ReturnCode::OK);
+    second.finish();
+    // The slot is free once the leaver's task has ended, which follows its
+    // socket's close by a moment: retry until served, within a deadline.
+    let deadline = Instant::now() + Duration::from_secs(10);
+    loop {
+        match simx_client::Simx::start(
+            &server.addr().to_string(),
+            true,
+            Duration::from_secs(5),
+            "late",
+        ) {
+            Ok(mut late) => {
+                assert_eq!(late.get_ping_time().0, ReturnCode::OK);
+                break;
+            }
+            Err(e) => {
+                assert!(e.to_string().contains("server full"), "{e}");
+                assert!(
+                    Instant::now() < deadline,
+                    "the leaver's slot was never freed"
+                );
+                std::thread::yield_now();
+            }
+        }
+    }
+}
+
+#[test]
+fn a_client_that_stops_reading_is_dropped_and_its_claim_released() {
+    let stall = Duration::from_millis(300);
+    let server = spawn_with("empty_room", |c| c.stall_timeout = stall);
+    let mut bystander = connect(&server, "bystander");
+    let (_, robot) = bystander.get_object_handle("youBot", OpMode::OneshotWait);
+
+    let mut stuck = raw_connect(&server, "stuck");
+    let request = |seq: u64, calls: Vec<Call>| {
+        let commands = calls
+            .into_iter()
+            .map(|call| Command {
+                call,
+                mode: WireMode::Once,
+            })
+            .collect();
+        encode_frame(&ClientFrame::Request(Request { seq, commands })).unwrap()
+    };
+    stuck
+        .write_all(&request(
+            1,
+            vec![
+                Call::ClaimRobot { robot },
+                Call::SetStringSignal {
+                    name: "big".into(),
+                    value: vec![3; 1 << 20],
+                },
+            ],
+        ))
+        .unwrap();
+    assert!(matches!(
+        read_frame::<ServerFrame, _>(&mut stuck),
+        Ok(Some(ServerFrame::Reply(_)))
+    ));
+    assert_ne!(
+        bystander.claim_robot(robot),
+        ReturnCode::OK,
+        "claimed by the stuck client"
+    );
+
+    // 64 MiB of replies asked for, far more than the sockets buffer, and none read.
+    const ASKED: usize = 64;
+    for seq in 0..ASKED as u64 {
+        let get = Call::GetStringSignal { name: "big".into() };
+        stuck.write_all(&request(10 + seq, vec![get])).unwrap();
+    }
+
+    // The bystander is served meanwhile, and gets the robot once the stuck
+    // client has been dropped.
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while bystander.claim_robot(robot) != ReturnCode::OK {
+        assert_eq!(bystander.get_ping_time().0, ReturnCode::OK);
+        assert!(
+            Instant::now() < deadline,
+            "the client that stopped reading was never dropped"
+        );
+    }
+    let replies = frames_until_closed(&mut stuck)
+        .iter()
+        .filter(|f| matches!(f, ServerFrame::Reply(_)))
+        .count();
+    assert!(replies < ASKED, "all {replies} replies arrived");
+    let mut rest = Vec::new();
+    assert!(matches!(stuck.read_to_end(&mut rest), Ok(0) | Err(_)));
+}
