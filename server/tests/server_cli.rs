@@ -5,7 +5,10 @@ use std::io::{BufRead, BufReader, Write};
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use simx_protocol::{ClientFrame, ServerFrame, PROTOCOL_NAME, PROTOCOL_VERSION};
+use simx_protocol::{
+    Call, CallResult, ClientFrame, Command as Wire, Request, ServerFrame, WireMode, PROTOCOL_NAME,
+    PROTOCOL_VERSION,
+};
 
 fn server() -> Command {
     Command::new(env!("CARGO_BIN_EXE_simx-server"))
@@ -57,10 +60,11 @@ fn help_and_bad_arguments() {
     }
 }
 
-#[test]
-fn listens_on_port_zero_and_says_where() {
+/// Start `simx-server` with `args` and read the address it says it listens on.
+fn start_server(args: &[&str]) -> (std::process::Child, String) {
     let mut child = server()
-        .args(["--port", "0", "--scene", "empty_room", "--mode", "fast"])
+        .args(["--port", "0"])
+        .args(args)
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .spawn()
@@ -74,25 +78,99 @@ fn listens_on_port_zero_and_says_where() {
         .strip_prefix("listening on ")
         .unwrap_or_else(|| panic!("first line: {line:?}"))
         .to_string();
-    let result = std::panic::catch_unwind(|| {
-        let mut s = std::net::TcpStream::connect(&addr).unwrap();
-        s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
-        let hello = ClientFrame::Hello {
-            protocol: PROTOCOL_NAME.into(),
-            version: PROTOCOL_VERSION,
-            client_name: "cli-test".into(),
-        };
-        s.write_all(&simx_protocol::encode_frame(&hello).unwrap())
-            .unwrap();
-        match simx_protocol::read_frame(&mut s).unwrap() {
-            Some(ServerFrame::Welcome { scene, version, .. }) => {
-                assert_eq!(scene, "empty_room");
-                assert_eq!(version, PROTOCOL_VERSION);
-            }
-            other => panic!("expected Welcome, got {other:?}"),
+    (child, addr)
+}
+
+/// Connect and shake hands; the scene name of the Welcome.
+fn handshake(addr: &str) -> (std::net::TcpStream, String) {
+    let mut s = std::net::TcpStream::connect(addr).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    let hello = ClientFrame::Hello {
+        protocol: PROTOCOL_NAME.into(),
+        version: PROTOCOL_VERSION,
+        client_name: "cli-test".into(),
+    };
+    s.write_all(&simx_protocol::encode_frame(&hello).unwrap())
+        .unwrap();
+    match simx_protocol::read_frame(&mut s).unwrap() {
+        Some(ServerFrame::Welcome { scene, version, .. }) => {
+            assert_eq!(version, PROTOCOL_VERSION);
+            (s, scene)
         }
+        other => panic!("expected Welcome, got {other:?}"),
+    }
+}
+
+#[test]
+fn listens_on_port_zero_and_says_where() {
+    let (mut child, addr) = start_server(&["--scene", "empty_room", "--mode", "fast"]);
+    let result = std::panic::catch_unwind(|| {
+        let (_, scene) = handshake(&addr);
+        assert_eq!(scene, "empty_room");
     });
     child.kill().unwrap();
     child.wait().unwrap();
     result.unwrap();
+}
+
+#[test]
+fn sigterm_stops_the_server_cleanly_with_its_record_complete() {
+    const STEPS: usize = 20;
+    let record = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("sigterm.rec");
+    let _ = std::fs::remove_file(&record);
+    let record_arg = record.to_str().unwrap();
+    let (mut child, addr) = start_server(&[
+        "--scene",
+        "empty_room",
+        "--mode",
+        "sync",
+        "--record",
+        record_arg,
+    ]);
+    let result = std::panic::catch_unwind(|| {
+        let (mut s, _) = handshake(&addr);
+        let mut ask = |seq: u64, calls: Vec<Call>| {
+            let commands = calls
+                .into_iter()
+                .map(|call| Wire {
+                    call,
+                    mode: WireMode::Once,
+                })
+                .collect();
+            let frame = ClientFrame::Request(Request { seq, commands });
+            s.write_all(&simx_protocol::encode_frame(&frame).unwrap())
+                .unwrap();
+            match simx_protocol::read_frame(&mut s).unwrap() {
+                Some(ServerFrame::Reply(r)) => {
+                    assert!(
+                        r.results.iter().all(|x| matches!(x, CallResult::Ok(_))),
+                        "{r:?}"
+                    );
+                }
+                other => panic!("expected a reply, got {other:?}"),
+            }
+        };
+        ask(
+            1,
+            vec![Call::Synchronous { enable: true }, Call::StartSimulation],
+        );
+        for k in 0..STEPS as u64 {
+            ask(2 + k, vec![Call::SynchronousTrigger]);
+        }
+    });
+    let killed = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let status = child.wait().unwrap();
+    result.unwrap();
+    assert_eq!(status.code(), Some(0), "a clean exit, not death by signal");
+    let out = server().args(["--replay", record_arg]).output().unwrap();
+    let said = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        said.contains(&format!("replay ok: {STEPS} steps")),
+        "{said}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }

@@ -33,7 +33,8 @@ Serve a scene over the simx remote API (V-REP's legacy remote API over TCP).
   --replay FILE             re-run a record headless and check every digest
                             (exit 0 if all match, 1 at the first that differs)
 
-It prints `listening on ADDR:PORT` once it accepts connections; Ctrl-C stops it.
+It prints `listening on ADDR:PORT` once it accepts connections; Ctrl-C or
+SIGTERM stops it cleanly (a record is complete).
 Errors are one line on stderr and exit code 2.
 ";
 
@@ -160,10 +161,27 @@ fn run() -> anyhow::Result<()> {
             .await
             .with_context(|| format!("cannot listen on {bind}:{port}"))?;
         println!("listening on {}", listener.local_addr()?);
-        simx_server::run(listener, config, async {
-            let _ = tokio::signal::ctrl_c().await;
-        })
-        .await?;
+        simx_server::run(listener, config, stop_signal()).await?;
         anyhow::Ok(())
     })
+}
+
+/// Completes on Ctrl-C (SIGINT) or SIGTERM, what `kill`, CI runners and
+/// container managers send: either way the server shuts down cleanly and
+/// a `--record` file is complete.
+async fn stop_signal() {
+    use tokio::signal::unix::{signal, SignalKind};
+    match signal(SignalKind::terminate()) {
+        Ok(mut term) => {
+            tokio::select! {
+                _ = tokio::signal::ctrl_c() => {}
+                _ = term.recv() => {}
+            }
+        }
+        Err(e) => {
+            tracing::warn!(error = %e, "cannot watch SIGTERM; only Ctrl-C stops the server cleanly");
+            let _ = tokio::signal::ctrl_c().await;
+        }
+    }
+    tracing::info!("stop signal received");
 }
