@@ -50,3 +50,29 @@ pub fn raw_connect(server: &EmbeddedServer, name: &str) -> std::net::TcpStream {
         other => panic!("expected Welcome, got {other:?}"),
     }
 }
+
+/// Send `calls` as one request, each in `mode`, on a raw connection.
+pub fn send_request(
+    s: &mut std::net::TcpStream,
+    seq: u64,
+    calls: Vec<simx_protocol::Call>,
+    mode: simx_protocol::WireMode,
+) {
+    use simx_protocol::{write_frame, ClientFrame, Command, Request};
+    let commands = calls
+        .into_iter()
+        .map(|call| Command { call, mode })
+        .collect();
+    write_frame(s, &ClientFrame::Request(Request { seq, commands })).expect("request sent");
+}
+
+/// Read the reply to request `seq` (within the connection's read time-out).
+pub fn read_results(s: &mut std::net::TcpStream, seq: u64) -> Vec<simx_protocol::CallResult> {
+    match simx_protocol::read_frame(s).expect("an answer within the read time-out") {
+        Some(simx_protocol::ServerFrame::Reply(r)) => {
+            assert_eq!(r.seq, seq);
+            r.results
+        }
+        other => panic!("request {seq}: expected its reply, got {other:?}"),
+    }
+}

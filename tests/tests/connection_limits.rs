@@ -2,15 +2,12 @@
 //! clients, and dropping a client that stops reading its replies. Each
 //! leaves the other clients served.
 
-use std::io::{Read, Write};
+use std::io::Read;
 use std::time::{Duration, Instant};
 
 use simx_client::{OpMode, ReturnCode};
-use simx_protocol::{
-    encode_frame, read_frame, Call, ClientFrame, Command, ProtocolError, Request, ServerFrame,
-    WireMode,
-};
-use simx_tests::{connect, raw_connect, spawn_with};
+use simx_protocol::{read_frame, Call, CallResult, ProtocolError, ServerFrame, WireMode};
+use simx_tests::{connect, raw_connect, read_results, send_request, spawn_with};
 
 /// Read frames until the server closes the connection; the frames read.
 /// A reset (the server closed with our requests unread) ends it too.
@@ -98,32 +95,19 @@ fn a_client_that_stops_reading_is_dropped_and_its_claim_released() {
     let (_, robot) = bystander.get_object_handle("youBot", OpMode::OneshotWait);
 
     let mut stuck = raw_connect(&server, "stuck");
-    let request = |seq: u64, calls: Vec<Call>| {
-        let commands = calls
-            .into_iter()
-            .map(|call| Command {
-                call,
-                mode: WireMode::Once,
-            })
-            .collect();
-        encode_frame(&ClientFrame::Request(Request { seq, commands })).unwrap()
-    };
-    stuck
-        .write_all(&request(
-            1,
-            vec![
-                Call::ClaimRobot { robot },
-                Call::SetStringSignal {
-                    name: "big".into(),
-                    value: vec![3; 1 << 20],
-                },
-            ],
-        ))
-        .unwrap();
-    assert!(matches!(
-        read_frame::<ServerFrame, _>(&mut stuck),
-        Ok(Some(ServerFrame::Reply(_)))
-    ));
+    let claim_and_fill = vec![
+        Call::ClaimRobot { robot },
+        Call::SetStringSignal {
+            name: "big".into(),
+            value: vec![3; 1 << 20],
+        },
+    ];
+    send_request(&mut stuck, 1, claim_and_fill, WireMode::Once);
+    let results = read_results(&mut stuck, 1);
+    assert!(
+        results.iter().all(|r| matches!(r, CallResult::Ok(_))),
+        "{results:?}"
+    );
     assert_ne!(
         bystander.claim_robot(robot),
         ReturnCode::OK,
@@ -134,7 +118,7 @@ fn a_client_that_stops_reading_is_dropped_and_its_claim_released() {
     const ASKED: usize = 64;
     for seq in 0..ASKED as u64 {
         let get = Call::GetStringSignal { name: "big".into() };
-        stuck.write_all(&request(10 + seq, vec![get])).unwrap();
+        send_request(&mut stuck, 10 + seq, vec![get], WireMode::Once);
     }
 
     // The bystander is served meanwhile, and gets the robot once the stuck

@@ -13,7 +13,7 @@ use simx_protocol::{
     encode_frame, read_frame, Call, CallResult, ClientFrame, Command, Request, ServerFrame, Value,
     WireMode,
 };
-use simx_tests::{connect, raw_connect, spawn_server};
+use simx_tests::{connect, raw_connect, read_results, send_request, spawn_server};
 
 fn pick<T: Clone>(r: &mut ChaCha8Rng, items: &[T]) -> T {
     items[(r.next_u64() % items.len() as u64) as usize].clone()
@@ -221,19 +221,8 @@ fn hostile_clients_are_answered_and_cannot_move_a_claimed_robot() {
 
 /// Send one request of `calls` (all in `mode`) and return its results.
 fn ask(s: &mut std::net::TcpStream, seq: u64, calls: Vec<Call>, mode: WireMode) -> Vec<CallResult> {
-    let commands = calls
-        .into_iter()
-        .map(|call| Command { call, mode })
-        .collect();
-    let frame = ClientFrame::Request(Request { seq, commands });
-    s.write_all(&encode_frame(&frame).unwrap()).unwrap();
-    match read_frame::<ServerFrame, _>(s) {
-        Ok(Some(ServerFrame::Reply(reply))) => {
-            assert_eq!(reply.seq, seq);
-            reply.results
-        }
-        other => panic!("request {seq}: {other:?}"),
-    }
+    send_request(s, seq, calls, mode);
+    read_results(s, seq)
 }
 
 fn refusal(r: &CallResult) -> &str {

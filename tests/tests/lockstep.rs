@@ -3,8 +3,9 @@
 use std::time::Duration;
 
 use simx_client::{OpMode, ReturnCode, Simx};
+use simx_protocol::WireMode;
 use simx_server::record::{replay, ReplayOutcome};
-use simx_tests::{connect, spawn_server, spawn_with};
+use simx_tests::{connect, read_results, send_request, spawn_server, spawn_with};
 
 fn wheels(c: &mut Simx, suffix: &str) -> [i32; 4] {
     ["fl", "rl", "rr", "fr"].map(|w| {
@@ -219,30 +220,6 @@ fn record_then_replay_reproduces_every_digest() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// Send `calls` as one request on a raw connection.
-fn send_request(s: &mut std::net::TcpStream, seq: u64, calls: Vec<simx_protocol::Call>) {
-    use simx_protocol::{write_frame, ClientFrame, Command, Request, WireMode};
-    let commands = calls
-        .into_iter()
-        .map(|call| Command {
-            call,
-            mode: WireMode::Once,
-        })
-        .collect();
-    write_frame(s, &ClientFrame::Request(Request { seq, commands })).unwrap();
-}
-
-/// Read the reply to request `seq` (within the connection's read time-out).
-fn read_results(s: &mut std::net::TcpStream, seq: u64) -> Vec<simx_protocol::CallResult> {
-    match simx_protocol::read_frame(s).expect("an answer within the read time-out") {
-        Some(simx_protocol::ServerFrame::Reply(r)) => {
-            assert_eq!(r.seq, seq);
-            r.results
-        }
-        other => panic!("{other:?}"),
-    }
-}
-
 /// A trigger followed, in the same request, by a call that makes its step
 /// impossible is answered at once with an error, not left waiting; the
 /// connection goes on. Found by the `requests` fuzz target (the server
@@ -255,7 +232,7 @@ fn a_trigger_cancelled_later_in_its_request_is_answered_at_once() {
     let mut seq = 0;
     let mut send = |calls: Vec<Call>| {
         seq += 1;
-        send_request(&mut s, seq, calls);
+        send_request(&mut s, seq, calls, WireMode::Once);
         read_results(&mut s, seq)
     };
     let start = vec![Call::Synchronous { enable: true }, Call::StartSimulation];
@@ -297,10 +274,16 @@ fn pausing_answers_a_waiting_trigger() {
             &mut waiting,
             seq,
             vec![Call::Synchronous { enable: true }, Call::StartSimulation],
+            WireMode::Once,
         );
         read_results(&mut waiting, seq);
         seq += 1;
-        send_request(&mut waiting, seq, vec![Call::SynchronousTrigger]);
+        send_request(
+            &mut waiting,
+            seq,
+            vec![Call::SynchronousTrigger],
+            WireMode::Once,
+        );
         assert_eq!(other.pause_simulation(OpMode::OneshotWait), ReturnCode::OK);
         match &read_results(&mut waiting, seq)[..] {
             [CallResult::Err(why)] if why.contains("was paused") => answered_while_waiting += 1,
