@@ -44,6 +44,15 @@ pub enum SceneError {
         /// What is wrong.
         message: String,
     },
+    /// The file is larger than any scene needs ([`crate::MAX_SCENE_FILE_BYTES`]):
+    /// a device such as `/dev/zero`, or the wrong file.
+    #[error("scene file {path} is larger than {} MiB, more than any scene needs", .limit >> 20)]
+    TooLarge {
+        /// The file that was asked for.
+        path: PathBuf,
+        /// The limit, bytes.
+        limit: u64,
+    },
     /// No embedded scene has this name and no such file exists.
     #[error("unknown scene {name:?}: not a file, and not one of the shipped scenes ({known})")]
     Unknown {

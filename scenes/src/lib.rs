@@ -58,7 +58,7 @@ pub mod raster;
 pub mod shapes;
 
 pub use error::SceneError;
-pub use load::{load_scene_file, parse_scene};
+pub use load::{load_scene_file, parse_scene, MAX_SCENE_FILE_BYTES};
 pub use model::{Bounds, LaserConfig, Obstacle, ObstacleKind, Pose2, RobotModel, RobotSpec, Scene};
 pub use raster::{GridSpec, GroundTruth};
 pub use shapes::{Shape, Vec2};

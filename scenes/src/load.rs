@@ -398,11 +398,35 @@ fn shapes_overlap(a: &Shape, footprint: &Shape) -> bool {
     local[0].abs() <= half_extents[0] && local[1].abs() <= half_extents[1]
 }
 
+/// The largest scene file read, bytes (64 MiB, some 800,000 boxes written
+/// out), so that a path to a device (`/dev/zero`) or a huge unrelated file
+/// is refused instead of read until memory runs out.
+pub const MAX_SCENE_FILE_BYTES: u64 = 64 << 20;
+
 /// Read and validate a scene file.
 pub fn load_scene_file(path: &Path) -> Result<Scene, SceneError> {
-    let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+    use std::io::Read;
+    let io = |source| SceneError::Io {
         path: path.to_path_buf(),
         source,
+    };
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .map_err(io)?
+        .take(MAX_SCENE_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io)?;
+    if bytes.len() as u64 > MAX_SCENE_FILE_BYTES {
+        return Err(SceneError::TooLarge {
+            path: path.to_path_buf(),
+            limit: MAX_SCENE_FILE_BYTES,
+        });
+    }
+    let text = String::from_utf8(bytes).map_err(|e| {
+        io(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to()),
+        ))
     })?;
     parse_scene(&text, &path.display().to_string())
 }

@@ -107,3 +107,26 @@ fn ground_truth_of_empty_room() {
     let conf = gt.reachable_for_footprint([0.0, 0.0], 0.35);
     assert!(conf.iter().filter(|v| **v).count() < n);
 }
+
+#[test]
+fn files_that_are_no_scene_text_are_refused_by_name() {
+    // A device that never ends is refused at the size limit, not read until memory runs out.
+    match simx_scenes::load("/dev/zero") {
+        Err(SceneError::TooLarge { path, limit }) => {
+            assert_eq!(path, std::path::Path::new("/dev/zero"));
+            assert_eq!(limit, simx_scenes::MAX_SCENE_FILE_BYTES);
+        }
+        other => panic!("expected TooLarge, got {other:?}"),
+    }
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"));
+    let binary = dir.join("not_text.toml");
+    std::fs::write(&binary, [b'n', b'a', b'm', b'e', 0xff, 0xfe]).unwrap();
+    let err = simx_scenes::load(binary.to_str().unwrap()).unwrap_err();
+    let text = err.to_string();
+    assert!(
+        text.contains("not_text.toml") && text.contains("not UTF-8 text (byte 4)"),
+        "{text}"
+    );
+    let err = simx_scenes::load(dir.to_str().unwrap()).unwrap_err();
+    assert!(matches!(err, SceneError::Io { .. }), "a directory: {err:?}");
+}

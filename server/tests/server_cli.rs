@@ -42,6 +42,7 @@ fn help_and_bad_arguments() {
         (&["--mode", "warp"][..], "warp"),
         (&["--port", "70000"][..], "--port"),
         (&["--scene", "no_such_scene"][..], "no_such_scene"),
+        (&["--scene", "/dev/zero"][..], "larger than"),
         (&["--client-timeout", "NaN"][..], "--client-timeout"),
         (
             &["--replay", "/nonexistent/record"][..],
