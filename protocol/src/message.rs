@@ -54,7 +54,7 @@ pub enum ServerFrame {
 }
 
 /// How the server treats one command of a request.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum WireMode {
     /// Execute once and answer (V-REP oneshot and oneshot_wait).
     Once,
@@ -72,6 +72,16 @@ pub struct Command {
     /// How to execute it.
     pub mode: WireMode,
 }
+
+/// Most commands in one [`Request`]. A server refuses a longer request
+/// before running any of it; the client library splits its outbox into
+/// requests of at most this many. The cap keeps every reply within a frame
+/// and bounds how long one request holds up the other clients.
+pub const MAX_COMMANDS_PER_REQUEST: usize = 8192;
+
+/// Longest object or signal name a call may carry, bytes. V-REP names are
+/// a few dozen; the cap bounds what a stream or an error message repeats.
+pub const MAX_NAME_LEN: usize = 1024;
 
 /// A batch of commands sent together (one `simxPauseCommunication` batch, or one call).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -229,45 +239,62 @@ pub struct CallKey {
 impl Call {
     /// The key of this call.
     pub fn key(&self) -> CallKey {
-        let k = |kind: u16, a: i32, b: i32, name: &str| CallKey {
-            kind,
-            a,
-            b,
-            name: name.to_string(),
-        };
-        match self {
-            Call::GetObjectHandle { name } => k(1, 0, 0, name),
+        let (kind, a, b) = match self {
+            Call::GetObjectHandle { .. } => (1, 0, 0),
             Call::GetObjectPosition {
                 object,
                 relative_to,
-            } => k(2, *object, *relative_to, ""),
+            } => (2, *object, *relative_to),
             Call::GetObjectOrientation {
                 object,
                 relative_to,
-            } => k(3, *object, *relative_to, ""),
-            Call::SetJointTargetVelocity { joint, .. } => k(4, *joint, 0, ""),
-            Call::GetJointPosition { joint } => k(5, *joint, 0, ""),
-            Call::ReadVisionSensor { sensor } => k(6, *sensor, 0, ""),
-            Call::ReadHokuyo { sensor } => k(7, *sensor, 0, ""),
-            Call::GetIntegerSignal { name } => k(8, 0, 0, name),
-            Call::SetIntegerSignal { name, .. } => k(9, 0, 0, name),
-            Call::ClearIntegerSignal { name } => k(10, 0, 0, name),
-            Call::GetFloatSignal { name } => k(11, 0, 0, name),
-            Call::SetFloatSignal { name, .. } => k(12, 0, 0, name),
-            Call::ClearFloatSignal { name } => k(13, 0, 0, name),
-            Call::GetStringSignal { name } => k(14, 0, 0, name),
-            Call::SetStringSignal { name, .. } => k(15, 0, 0, name),
-            Call::ClearStringSignal { name } => k(16, 0, 0, name),
-            Call::StartSimulation => k(17, 0, 0, ""),
-            Call::PauseSimulation => k(18, 0, 0, ""),
-            Call::StopSimulation => k(19, 0, 0, ""),
-            Call::Synchronous { enable } => k(20, *enable as i32, 0, ""),
-            Call::SynchronousTrigger => k(21, 0, 0, ""),
-            Call::Ping => k(22, 0, 0, ""),
-            Call::GetDigest => k(23, 0, 0, ""),
-            Call::ClaimRobot { robot } => k(24, *robot, 0, ""),
-            Call::ReleaseRobot { robot } => k(25, *robot, 0, ""),
-            Call::GetCollisionCount { robot } => k(26, *robot, 0, ""),
+            } => (3, *object, *relative_to),
+            Call::SetJointTargetVelocity { joint, .. } => (4, *joint, 0),
+            Call::GetJointPosition { joint } => (5, *joint, 0),
+            Call::ReadVisionSensor { sensor } => (6, *sensor, 0),
+            Call::ReadHokuyo { sensor } => (7, *sensor, 0),
+            Call::GetIntegerSignal { .. } => (8, 0, 0),
+            Call::SetIntegerSignal { .. } => (9, 0, 0),
+            Call::ClearIntegerSignal { .. } => (10, 0, 0),
+            Call::GetFloatSignal { .. } => (11, 0, 0),
+            Call::SetFloatSignal { .. } => (12, 0, 0),
+            Call::ClearFloatSignal { .. } => (13, 0, 0),
+            Call::GetStringSignal { .. } => (14, 0, 0),
+            Call::SetStringSignal { .. } => (15, 0, 0),
+            Call::ClearStringSignal { .. } => (16, 0, 0),
+            Call::StartSimulation => (17, 0, 0),
+            Call::PauseSimulation => (18, 0, 0),
+            Call::StopSimulation => (19, 0, 0),
+            Call::Synchronous { enable } => (20, *enable as i32, 0),
+            Call::SynchronousTrigger => (21, 0, 0),
+            Call::Ping => (22, 0, 0),
+            Call::GetDigest => (23, 0, 0),
+            Call::ClaimRobot { robot } => (24, *robot, 0),
+            Call::ReleaseRobot { robot } => (25, *robot, 0),
+            Call::GetCollisionCount { robot } => (26, *robot, 0),
+        };
+        CallKey {
+            kind,
+            a,
+            b,
+            name: self.name().to_string(),
+        }
+    }
+
+    /// The object or signal name the call carries, empty if it has none.
+    pub fn name(&self) -> &str {
+        match self {
+            Call::GetObjectHandle { name }
+            | Call::GetIntegerSignal { name }
+            | Call::SetIntegerSignal { name, .. }
+            | Call::ClearIntegerSignal { name }
+            | Call::GetFloatSignal { name }
+            | Call::SetFloatSignal { name, .. }
+            | Call::ClearFloatSignal { name }
+            | Call::GetStringSignal { name }
+            | Call::SetStringSignal { name, .. }
+            | Call::ClearStringSignal { name } => name,
+            _ => "",
         }
     }
 
