@@ -426,6 +426,21 @@ impl Connection {
                     let _ = wr.write_all(&out).await;
                     return Ok(());
                 }
+                Ok(Some(ClientFrame::Request(r)))
+                    if r.commands.len() > simx_protocol::MAX_COMMANDS_PER_REQUEST =>
+                {
+                    // Refused before any of it runs, so nothing is done that the client is not told of.
+                    let reason = format!(
+                        "a request of {} calls: at most {} in one request",
+                        r.commands.len(),
+                        simx_protocol::MAX_COMMANDS_PER_REQUEST
+                    );
+                    let fatal = ServerFrame::Fatal {
+                        reason: reason.clone(),
+                    };
+                    wr.write_last(&mut out, &fatal).await;
+                    return Err(Error::Protocol(reason));
+                }
                 Ok(Some(ClientFrame::Request(r))) => r,
                 Ok(Some(ClientFrame::Hello { .. })) => {
                     let reason = "unexpected second Hello".to_string();

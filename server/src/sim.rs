@@ -13,8 +13,8 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use simx_protocol::{
-    Call, CallResult, Command, HokuyoScan, Reply, ReplyHeader, Request, ServerFrame, Value,
-    WireMode,
+    Call, CallKey, CallResult, Command, HokuyoScan, Reply, ReplyHeader, Request, ServerFrame,
+    Value, WireMode, MAX_COMMANDS_PER_REQUEST, MAX_NAME_LEN,
 };
 use simx_scenes::Scene;
 use tokio::sync::mpsc::error::TryRecvError;
@@ -120,7 +120,8 @@ struct ClientState {
     name: String,
     synchronous: bool,
     pending: Option<Pending>,
-    streams: Vec<Call>,
+    /// The calls this client streams, by key (the order replies list them in).
+    streams: BTreeMap<CallKey, Call>,
     streams_sent_step: Option<(u64, u64)>,
     last_activity: Instant,
     kill: watch::Sender<bool>,
@@ -274,7 +275,7 @@ impl Sim {
                         name,
                         synchronous: false,
                         pending: None,
-                        streams: Vec::new(),
+                        streams: BTreeMap::new(),
                         streams_sent_step: None,
                         last_activity: Instant::now(),
                         kill,
@@ -360,11 +361,15 @@ impl Sim {
 
     /// Execute one command; the flag is true if it is an accepted trigger.
     fn execute(&mut self, client: u32, cmd: &Command) -> (CallResult, bool) {
+        let name_len = cmd.call.name().len();
+        if name_len > MAX_NAME_LEN {
+            let why = format!("names are at most {MAX_NAME_LEN} bytes; this one has {name_len}");
+            return (CallResult::Err(why), false);
+        }
         match cmd.mode {
             WireMode::Discontinue => {
                 if let Some(c) = self.clients.get_mut(&client) {
-                    let key = cmd.call.key();
-                    c.streams.retain(|s| s.key() != key);
+                    c.streams.remove(&cmd.call.key());
                 }
                 return (CallResult::Ok(Value::None), false);
             }
@@ -377,8 +382,7 @@ impl Sim {
                 }
                 if let Some(c) = self.clients.get_mut(&client) {
                     let key = cmd.call.key();
-                    c.streams.retain(|s| s.key() != key);
-                    if c.streams.len() >= MAX_STREAMS {
+                    if !c.streams.contains_key(&key) && c.streams.len() >= MAX_STREAMS {
                         return (
                             CallResult::Err(format!(
                                 "a client may stream at most {MAX_STREAMS} values: discontinue some first"
@@ -386,7 +390,7 @@ impl Sim {
                             false,
                         );
                     }
-                    c.streams.push(cmd.call.clone());
+                    c.streams.insert(key, cmd.call.clone());
                 }
             }
             WireMode::Once => {}
@@ -694,7 +698,8 @@ impl Sim {
         let mut budget = REPLY_BUDGET.saturating_sub(results.iter().map(result_size).sum());
         if let Some(c) = self.clients.get(&client) {
             if c.streams_sent_step != Some(now) && !c.streams.is_empty() {
-                let calls = c.streams.clone();
+                // The calls themselves go out with their values; REPLY_RESERVE holds them.
+                let calls: Vec<Call> = c.streams.values().cloned().collect();
                 for call in calls {
                     let res = match self.call(client, &call) {
                         Ok(v) => CallResult::Ok(v),
@@ -859,8 +864,15 @@ pub const MAX_SIGNALS: usize = 65_536;
 pub const MAX_SIGNAL_BYTES: usize = 64 << 20;
 /// Most values one client may stream.
 pub const MAX_STREAMS: usize = 1024;
-/// Most bytes of values in one reply: the frame limit less room for the rest.
-const REPLY_BUDGET: usize = simx_protocol::MAX_FRAME_LEN as usize - (1 << 20);
+/// Room in every reply frame for what the budget does not count: the
+/// header, a reply-full error for every command and stream (at most 96
+/// bytes of text each), and the streamed calls themselves (names of at most
+/// [`MAX_NAME_LEN`] bytes). A test encodes the worst case to check it.
+const REPLY_RESERVE: usize =
+    4096 + (MAX_COMMANDS_PER_REQUEST + MAX_STREAMS) * (16 + 96) + MAX_STREAMS * (32 + MAX_NAME_LEN);
+/// Most bytes of values in one reply (about 14 MiB): the frame limit less
+/// [`REPLY_RESERVE`], so that any reply to an accepted request fits a frame.
+const REPLY_BUDGET: usize = simx_protocol::MAX_FRAME_LEN as usize - REPLY_RESERVE;
 
 fn reply_full() -> String {
     format!(
@@ -894,5 +906,75 @@ fn result_size(result: &CallResult) -> usize {
         }
         CallResult::Ok(Value::Hokuyo(scan)) => 64 + 8 * scan.ranges.len() + 16 * scan.points.len(),
         CallResult::Ok(_) => 32,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn encoded_len(frame: &ServerFrame) -> usize {
+        simx_protocol::encode_frame(frame).unwrap().len()
+    }
+
+    fn reply(results: Vec<CallResult>, streams: Vec<(Call, CallResult)>) -> ServerFrame {
+        ServerFrame::Reply(Reply {
+            seq: u64::MAX,
+            header: ReplyHeader {
+                step: u64::MAX,
+                sim_time_ms: u64::MAX,
+                server_state: u8::MAX,
+                digest: u64::MAX,
+            },
+            results,
+            streams,
+        })
+    }
+
+    #[test]
+    fn the_reserve_holds_the_worst_reply_beyond_the_budget() {
+        assert!(reply_full().len() <= 96, "{}", reply_full());
+        let refused = CallResult::Err(reply_full());
+        let long_name = "n".repeat(MAX_NAME_LEN);
+        let worst = reply(
+            vec![refused.clone(); MAX_COMMANDS_PER_REQUEST],
+            vec![(Call::GetStringSignal { name: long_name }, refused); MAX_STREAMS],
+        );
+        let len = encoded_len(&worst);
+        assert!(len <= REPLY_RESERVE, "{len} bytes > {REPLY_RESERVE}");
+    }
+
+    #[test]
+    fn result_sizes_are_upper_bounds_of_their_encoding() {
+        let scan = HokuyoScan {
+            step: u64::MAX,
+            origin: [f64::MAX; 2],
+            ranges: vec![5.0; 684],
+            points: vec![[1.0, 2.0]; 684],
+            range_max: 5.0,
+        };
+        let samples = [
+            CallResult::Ok(Value::None),
+            CallResult::Ok(Value::Handle(-1)),
+            CallResult::Ok(Value::Vec3([f64::MAX; 3])),
+            CallResult::Ok(Value::Float(f64::MIN)),
+            CallResult::Ok(Value::Int(i32::MIN)),
+            CallResult::Ok(Value::Bytes(vec![0xff; 1000])),
+            CallResult::Ok(Value::Hokuyo(scan)),
+            CallResult::Ok(Value::Vision {
+                detection: true,
+                packets: vec![vec![1.0; 15], vec![2.0; 1370]],
+            }),
+            CallResult::Ok(Value::Digest {
+                step: u64::MAX,
+                digest: u64::MAX,
+            }),
+            CallResult::Err("x".repeat(5000)),
+        ];
+        let empty = encoded_len(&reply(vec![], vec![]));
+        for r in samples {
+            let len = encoded_len(&reply(vec![r.clone()], vec![])) - empty;
+            assert!(len <= result_size(&r), "{r:?}: {len} > {}", result_size(&r));
+        }
     }
 }

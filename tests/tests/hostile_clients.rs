@@ -292,3 +292,102 @@ fn memory_floods_are_refused_with_reasons() {
         (ReturnCode::OK, vec![0u8; 3])
     );
 }
+
+#[test]
+fn oversized_requests_and_names_are_refused_and_every_reply_fits_a_frame() {
+    use simx_protocol::{MAX_COMMANDS_PER_REQUEST, MAX_NAME_LEN};
+    let server = spawn_server("empty_room");
+    let mut bystander = connect(&server, "bystander");
+
+    // One call more than a request may hold: refused before any of it runs.
+    let mut s = raw_connect(&server, "long request");
+    let mut calls = vec![Call::SetIntegerSignal {
+        name: "ran".into(),
+        value: 1,
+    }];
+    calls.extend(std::iter::repeat_n(Call::Ping, MAX_COMMANDS_PER_REQUEST));
+    send_request(&mut s, 1, calls, WireMode::Once);
+    match read_frame::<ServerFrame, _>(&mut s) {
+        Ok(Some(ServerFrame::Fatal { reason })) => {
+            assert!(reason.contains("at most 8192"), "{reason}")
+        }
+        other => panic!("expected a Fatal frame, got {other:?}"),
+    }
+    assert_eq!(
+        bystander.get_integer_signal("ran", OpMode::OneshotWait).0,
+        ReturnCode::REMOTE_ERROR,
+        "no call of a refused request runs"
+    );
+
+    // Names: up to MAX_NAME_LEN bytes.
+    let mut s = raw_connect(&server, "names");
+    let set = |name: String| Call::SetIntegerSignal { name, value: 7 };
+    let r = ask(
+        &mut s,
+        1,
+        vec![
+            set("n".repeat(MAX_NAME_LEN)),
+            set("n".repeat(MAX_NAME_LEN + 1)),
+        ],
+        WireMode::Once,
+    );
+    assert!(matches!(r[0], CallResult::Ok(_)), "{r:?}");
+    assert!(refusal(&r[1]).contains("at most 1024 bytes"), "{:?}", r[1]);
+
+    // The largest reply: the most streams, each of the longest name and with
+    // an error, a value that nearly fills the budget, then pings to the
+    // most calls a request may hold. All in one request of a new
+    // connection, so that its reply carries the streams too (they go out
+    // once per step and connection).
+    const FILL: usize = 12 << 20;
+    let r = ask(
+        &mut s,
+        2,
+        vec![Call::SetStringSignal {
+            name: "fill".into(),
+            value: vec![5u8; FILL],
+        }],
+        WireMode::Once,
+    );
+    assert!(matches!(r[0], CallResult::Ok(_)), "{r:?}");
+    let mut s = raw_connect(&server, "largest reply");
+    let once = |call| Command {
+        call,
+        mode: WireMode::Once,
+    };
+    let mut full: Vec<Command> = (0..1024)
+        .map(|k| Command {
+            call: Call::GetIntegerSignal {
+                name: format!("{k:04}{}", "m".repeat(MAX_NAME_LEN - 4)),
+            },
+            mode: WireMode::Stream,
+        })
+        .collect();
+    full.push(once(Call::GetStringSignal {
+        name: "fill".into(),
+    }));
+    full.resize_with(MAX_COMMANDS_PER_REQUEST, || once(Call::Ping));
+    let frame = ClientFrame::Request(Request {
+        seq: 4,
+        commands: full,
+    });
+    s.write_all(&encode_frame(&frame).unwrap()).unwrap();
+    match read_frame::<ServerFrame, _>(&mut s) {
+        Ok(Some(ServerFrame::Reply(reply))) => {
+            assert_eq!(reply.results.len(), MAX_COMMANDS_PER_REQUEST);
+            assert!(
+                matches!(&reply.results[1024], CallResult::Ok(Value::Bytes(b)) if b.len() == FILL),
+                "{:?}",
+                reply.results[1024]
+            );
+            assert_eq!(reply.streams.len(), 1024);
+            let (_, last_stream) = reply.streams.last().unwrap();
+            assert!(
+                refusal(last_stream).contains("MiB"),
+                "the budget ran out before the last stream"
+            );
+        }
+        other => panic!("expected the reply, got {other:?}"),
+    }
+    assert_eq!(bystander.get_ping_time().0, ReturnCode::OK);
+}
