@@ -13,6 +13,7 @@
 pub mod error;
 pub mod explore;
 pub mod mapping;
+mod outbox;
 pub mod output;
 pub mod planning;
 pub mod remote;

@@ -32,9 +32,11 @@ use std::time::{Duration, Instant};
 
 use simx_protocol::{
     encode_frame, try_decode, Call, CallKey, CallResult, ClientFrame, Command, HokuyoScan, OpMode,
-    ReplyHeader, Request, ReturnCode, ServerFrame, Value, WireMode, PROTOCOL_NAME,
-    PROTOCOL_VERSION,
+    ReplyHeader, Request, ReturnCode, ServerFrame, Value, WireMode, MAX_COMMANDS_PER_REQUEST,
+    PROTOCOL_NAME, PROTOCOL_VERSION,
 };
+
+use crate::outbox::Outbox;
 
 use crate::error::{ClientError, Result};
 
@@ -73,7 +75,7 @@ struct Link {
     buf: Vec<u8>,
     timeout: Duration,
     seq: u64,
-    outbox: Vec<Command>,
+    outbox: Outbox,
     paused: bool,
     sent: BTreeMap<u64, Vec<(CallKey, WireMode)>>,
     inbox: BTreeMap<CallKey, Entry>,
@@ -152,7 +154,7 @@ impl Simx {
             buf: Vec::with_capacity(64 * 1024),
             timeout,
             seq: 0,
-            outbox: Vec::new(),
+            outbox: Outbox::default(),
             paused: false,
             sent: BTreeMap::new(),
             inbox: BTreeMap::new(),
@@ -518,29 +520,30 @@ impl Link {
         }
     }
 
-    /// Send the outbox as one request. With `wait`, read replies until this
-    /// one has arrived or the time-out passes (`Ok(false)`).
-    /// Send the outbox (possibly empty) as one request; returns its seq.
+    /// Send the outbox (possibly empty) as requests of at most
+    /// [`MAX_COMMANDS_PER_REQUEST`] calls (one request unless the outbox is
+    /// longer); returns the seq of the last.
     fn send_outbox(&mut self) -> Result<u64> {
         if self.lost.is_some() {
             return Err(ClientError::Disconnected(
                 self.lost.clone().unwrap_or_default(),
             ));
         }
-        self.seq += 1;
-        let seq = self.seq;
-        let commands = std::mem::take(&mut self.outbox);
-        self.streaming |= commands.iter().any(|c| c.mode == WireMode::Stream);
-        self.sent.insert(
-            seq,
-            commands.iter().map(|c| (c.call.key(), c.mode)).collect(),
-        );
-        self.last_send = Instant::now();
-        if let Err(e) = self.send_frame(&ClientFrame::Request(Request { seq, commands })) {
-            self.mark_lost(e.to_string());
-            return Err(e);
+        for commands in self.outbox.take_batches(MAX_COMMANDS_PER_REQUEST) {
+            self.seq += 1;
+            let seq = self.seq;
+            self.streaming |= commands.iter().any(|c| c.mode == WireMode::Stream);
+            self.sent.insert(
+                seq,
+                commands.iter().map(|c| (c.call.key(), c.mode)).collect(),
+            );
+            self.last_send = Instant::now();
+            if let Err(e) = self.send_frame(&ClientFrame::Request(Request { seq, commands })) {
+                self.mark_lost(e.to_string());
+                return Err(e);
+            }
         }
-        Ok(seq)
+        Ok(self.seq)
     }
 
     /// What V-REP's communication thread would have done by now: take in
@@ -658,8 +661,6 @@ impl Link {
             OpMode::Streaming => WireMode::Stream,
             OpMode::Discontinue => WireMode::Discontinue,
         };
-        self.outbox
-            .retain(|c| c.call.key() != key || c.mode != wire);
         self.outbox.push(Command { call, mode: wire });
         if mode == OpMode::OneshotWait {
             return match self.flush(true) {

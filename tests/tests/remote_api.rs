@@ -476,3 +476,53 @@ fn queued_commands_go_out_while_the_program_sleeps() {
     let moved = libm::hypot(after[0] - before[0], after[1] - before[1]);
     assert!(moved > 0.02, "moved {moved} m during the sleep");
 }
+
+/// A batch longer than a request may hold goes out as several requests,
+/// in order, and queueing it stays cheap (each call replaces a queued one
+/// with the same key in constant time).
+#[test]
+fn a_paused_batch_longer_than_a_request_arrives_whole_and_in_order() {
+    let server = spawn_server("empty_room");
+    let mut c = connect(&server, "batcher");
+    let n = 3 * simx_protocol::MAX_COMMANDS_PER_REQUEST + 5;
+    assert_eq!(c.pause_communication(true), ReturnCode::OK);
+    for k in 0..n {
+        // Each signal is set twice; the second value replaces the first in the outbox.
+        let name = format!("s{k}");
+        assert_eq!(
+            c.set_integer_signal(&name, -1, OpMode::Oneshot),
+            ReturnCode::NOVALUE
+        );
+        assert_eq!(
+            c.set_integer_signal(&name, k as i32, OpMode::Oneshot),
+            ReturnCode::NOVALUE
+        );
+    }
+    // The last write of one signal wins, so order within the batch shows too.
+    assert_eq!(
+        c.set_integer_signal("order", 1, OpMode::Oneshot),
+        ReturnCode::NOVALUE
+    );
+    assert_eq!(
+        c.clear_integer_signal("order", OpMode::Oneshot),
+        ReturnCode::NOVALUE
+    );
+    assert_eq!(
+        c.set_integer_signal("order", 2, OpMode::Oneshot),
+        ReturnCode::NOVALUE
+    );
+    assert_eq!(c.pause_communication(false), ReturnCode::OK);
+    // A blocking call's reply comes after those of every request sent before it.
+    assert_eq!(c.get_ping_time().0, ReturnCode::OK, "still connected");
+    let mut check = connect(&server, "checker");
+    for k in [0, 1, n / 2, n - 1] {
+        assert_eq!(
+            check.get_integer_signal(&format!("s{k}"), OpMode::OneshotWait),
+            (ReturnCode::OK, k as i32)
+        );
+    }
+    assert_eq!(
+        check.get_integer_signal("order", OpMode::OneshotWait),
+        (ReturnCode::OK, 2)
+    );
+}
