@@ -8,6 +8,7 @@
 //! simx-bench lockstep [--scene NAME|FILE] [--clients N] [--steps K] [--seed S] [--spin-us U]
 //! simx-bench churn    [--connections N]
 //! simx-bench signals  [--signals N] [--updates K]
+//! simx-bench requests [--scene NAME|FILE] [--repeats R]
 //! simx-bench replay   [--scene NAME|FILE] [--steps K]
 //! ```
 
@@ -33,6 +34,7 @@ const USAGE: &str =
        simx-bench lockstep [--scene NAME|FILE] [--clients N] [--steps K] [--seed S] [--spin-us U]
        simx-bench churn    [--connections N]
        simx-bench signals  [--signals N] [--updates K]
+       simx-bench requests [--scene NAME|FILE] [--repeats R]
        simx-bench replay   [--scene NAME|FILE] [--steps K]";
 
 const HELP: &str = "
@@ -50,8 +52,12 @@ last line of stdout.
   churn     N connects and disconnects; server memory and open descriptors
             [--connections 10000]
   replay    record a run, then replay it checking every digest [--steps 10000]
-  signals   a server holding N integer signals answers one request of K
+  signals   a server holding N integer signals answers a batch of K
             updates to them [--signals 65000 --updates 10000]
+  requests  the largest requests a client may send (8,192 calls of one
+            kind each), R times per kind, while another client pings:
+            how long each takes, and how long the pinger waits at worst
+            [--repeats 20]
 
 --seed S seeds every bench [1]; --spin-us U sets how long a lockstep client
 spins before it sleeps on a reply [100, or 0 on one core].
@@ -69,6 +75,7 @@ struct Args {
     connections: usize,
     signals: usize,
     updates: usize,
+    repeats: usize,
     seed: u64,
     spin_us: Option<u64>,
 }
@@ -97,6 +104,7 @@ fn run() -> anyhow::Result<()> {
         connections: 10_000,
         signals: 65_000,
         updates: 10_000,
+        repeats: 20,
         seed: 1,
         spin_us: None,
     };
@@ -112,6 +120,7 @@ fn run() -> anyhow::Result<()> {
             "--connections" => a.connections = parse(&flag, it.next())?,
             "--signals" => a.signals = parse(&flag, it.next())?,
             "--updates" => a.updates = parse(&flag, it.next())?,
+            "--repeats" => a.repeats = parse(&flag, it.next())?,
             "--seed" => a.seed = parse(&flag, it.next())?,
             "--spin-us" => a.spin_us = Some(parse(&flag, it.next())?),
             "-h" | "--help" => {
@@ -128,6 +137,7 @@ fn run() -> anyhow::Result<()> {
         "churn" => churn_bench(&a)?,
         "replay" => replay_bench(&a)?,
         "signals" => signals_bench(&a)?,
+        "requests" => requests_bench(&a)?,
         "-h" | "--help" => {
             println!("{USAGE}\n{HELP}");
             return Ok(());
@@ -581,7 +591,7 @@ fn set_signals(simx: &mut Simx, range: std::ops::Range<usize>) -> anyhow::Result
     Ok(t.elapsed())
 }
 
-/// Fill a server with `--signals` integer signals, then time one request
+/// Fill a server with `--signals` integer signals, then time one batch
 /// of `--updates` updates to them.
 fn signals_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
     let server = sync_server(Arc::new(simx_scenes::load(&a.scene)?), |_| {})?;
@@ -601,7 +611,7 @@ fn signals_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
     server.stop()?;
     let per_update_us = elapsed.as_secs_f64() * 1e6 / updates as f64;
     eprintln!(
-        "signals: one request of {updates} updates among {} signals answered in {:.2} ms ({per_update_us:.2} us per update)",
+        "signals: a batch of {updates} updates among {} signals answered in {:.2} ms ({per_update_us:.2} us per update)",
         a.signals,
         elapsed.as_secs_f64() * 1e3
     );
@@ -611,6 +621,175 @@ fn signals_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
         "updates": updates,
         "request_ms": elapsed.as_secs_f64() * 1e3,
         "update_us": per_update_us,
+    }))
+}
+
+/// A raw connection that has shaken hands, for requests no `Simx` would send.
+fn raw_connect(addr: &str) -> anyhow::Result<std::net::TcpStream> {
+    use simx_protocol::{read_frame, write_frame, ClientFrame, ServerFrame};
+    let mut s = std::net::TcpStream::connect(addr)?;
+    s.set_nodelay(true)?;
+    s.set_read_timeout(Some(Duration::from_secs(60)))?;
+    let hello = ClientFrame::Hello {
+        protocol: simx_protocol::PROTOCOL_NAME.into(),
+        version: simx_protocol::PROTOCOL_VERSION,
+        client_name: "requests".into(),
+    };
+    write_frame(&mut s, &hello)?;
+    match read_frame(&mut s)? {
+        Some(ServerFrame::Welcome { .. }) => Ok(s),
+        other => bail!("expected a Welcome, got {other:?}"),
+    }
+}
+
+/// Send one request on a raw connection and wait for its reply.
+fn raw_request(
+    s: &mut std::net::TcpStream,
+    seq: u64,
+    commands: Vec<simx_protocol::Command>,
+) -> anyhow::Result<simx_protocol::Reply> {
+    use simx_protocol::{read_frame, write_frame, ClientFrame, Request, ServerFrame};
+    write_frame(s, &ClientFrame::Request(Request { seq, commands }))?;
+    match read_frame(s)? {
+        Some(ServerFrame::Reply(r)) if r.seq == seq => Ok(r),
+        other => bail!("request {seq}: expected its reply, got {other:?}"),
+    }
+}
+
+/// The largest requests of several kinds, each answered while another
+/// client pings the server: what one client can make the others wait.
+fn requests_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
+    use simx_protocol::{Call, Command, WireMode, MAX_COMMANDS_PER_REQUEST as MAX, MAX_NAME_LEN};
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let server = sync_server(Arc::new(simx_scenes::load(&a.scene)?), |_| {})?;
+    let addr = server.addr().to_string();
+    let mut s = raw_connect(&addr)?;
+    fn once(call: Call) -> Command {
+        Command {
+            call,
+            mode: WireMode::Once,
+        }
+    }
+    // One step with the lasers on, so that scans exist to read.
+    let start = [
+        Call::SetIntegerSignal {
+            name: HOKUYO_SIGNAL.into(),
+            value: 2,
+        },
+        Call::Synchronous { enable: true },
+        Call::StartSimulation,
+        Call::SynchronousTrigger,
+    ];
+    raw_request(&mut s, 1, start.into_iter().map(once).collect())?;
+    let robot = match raw_request(
+        &mut s,
+        2,
+        vec![once(Call::GetObjectHandle {
+            name: "youBot".into(),
+        })],
+    )?
+    .results
+    .first()
+    {
+        Some(simx_protocol::CallResult::Ok(simx_protocol::Value::Handle(h))) => *h,
+        other => bail!("the scene {:?} has no youBot: {other:?}", a.scene),
+    };
+    let long = |k: usize| format!("{}{k:05}", "n".repeat(MAX_NAME_LEN - 5));
+    type Kind = (&'static str, Box<dyn Fn(usize) -> Command>);
+    let kinds: Vec<Kind> = vec![
+        ("ping", Box::new(|_| once(Call::Ping))),
+        (
+            "get_object_position",
+            Box::new(move |_| {
+                once(Call::GetObjectPosition {
+                    object: robot,
+                    relative_to: -1,
+                })
+            }),
+        ),
+        (
+            "read_hokuyo",
+            Box::new(move |_| once(Call::ReadHokuyo { sensor: robot })),
+        ),
+        (
+            "get_object_handle, unknown 1 KiB names",
+            Box::new(move |k| once(Call::GetObjectHandle { name: long(k) })),
+        ),
+        (
+            "set_integer_signal, 1 KiB names",
+            Box::new(move |k| {
+                once(Call::SetIntegerSignal {
+                    name: long(k),
+                    value: k as i32,
+                })
+            }),
+        ),
+        (
+            "streaming get_integer_signal, 1 KiB names",
+            Box::new(move |k| Command {
+                call: Call::GetIntegerSignal { name: long(k) },
+                mode: WireMode::Stream,
+            }),
+        ),
+    ];
+
+    let stop = Arc::new(AtomicBool::new(false));
+    let pinger = {
+        let (stop, addr) = (stop.clone(), addr.clone());
+        std::thread::spawn(move || -> anyhow::Result<Vec<f64>> {
+            let mut simx = Simx::start(&addr, false, Duration::from_secs(60), "pinger")?;
+            let mut waits = Vec::new();
+            while !stop.load(Ordering::Relaxed) {
+                let t = Instant::now();
+                let (rc, _) = simx.get_ping_time();
+                if rc != ReturnCode::OK {
+                    bail!("the pinger's ping failed: {rc:?}");
+                }
+                waits.push(t.elapsed().as_secs_f64());
+            }
+            simx.finish();
+            Ok(waits)
+        })
+    };
+    let mut seq = 2;
+    let mut figures = Vec::new();
+    for (name, make) in &kinds {
+        let mut times = Vec::new();
+        for _ in 0..a.repeats.max(1) {
+            // A new connection each time, so streams start from none.
+            let mut s = raw_connect(&addr)?;
+            seq += 1;
+            let commands: Vec<Command> = (0..MAX).map(make).collect();
+            let t = Instant::now();
+            let reply = raw_request(&mut s, seq, commands)?;
+            times.push(t.elapsed().as_secs_f64());
+            if reply.results.len() != MAX {
+                bail!("{name}: {} results for {MAX} calls", reply.results.len());
+            }
+        }
+        let max_ms = times.iter().copied().fold(0.0, f64::max) * 1e3;
+        let median_ms = median_us(times) / 1e3;
+        eprintln!("requests: {MAX} x {name}: median {median_ms:.2} ms, at most {max_ms:.2} ms");
+        figures.push(json!({"kind": name, "median_ms": median_ms, "max_ms": max_ms}));
+    }
+    stop.store(true, Ordering::Relaxed);
+    let waits = pinger
+        .join()
+        .map_err(|_| anyhow::anyhow!("the pinger panicked"))??;
+    server.stop()?;
+    let ping_max_ms = waits.iter().copied().fold(0.0, f64::max) * 1e3;
+    let ping_median_us = median_us(waits.clone());
+    eprintln!(
+        "requests: meanwhile {} pings by another client, median {ping_median_us:.0} us, at most {ping_max_ms:.2} ms",
+        waits.len()
+    );
+    Ok(json!({
+        "bench": "requests",
+        "calls_per_request": MAX,
+        "kinds": figures,
+        "bystander_pings": waits.len(),
+        "bystander_ping_median_us": ping_median_us,
+        "bystander_ping_max_ms": ping_max_ms,
     }))
 }
 
