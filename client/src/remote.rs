@@ -110,6 +110,10 @@ pub const DEFAULT_SPIN: Duration = Duration::from_micros(100);
 /// Bytes asked of the socket per read.
 const READ_CHUNK: usize = 64 * 1024;
 
+/// Longest a blocking write waits for room in the socket before the
+/// writer looks for incoming data.
+const WRITE_WAIT: Duration = Duration::from_millis(1);
+
 impl Simx {
     /// `simxStart`: connect to `addr` and shake hands.
     ///
@@ -149,9 +153,14 @@ impl Simx {
             }
         };
         stream.set_nodelay(true).map_err(|e| err(e.to_string()))?;
+        // A blocking write waits at most this long, so that a large frame's
+        // writing can take turns with reading (see `Link::send_frame`).
+        stream
+            .set_write_timeout(Some(WRITE_WAIT))
+            .map_err(|e| err(e.to_string()))?;
         let mut link = Link {
             stream: Some(stream),
-            buf: Vec::with_capacity(64 * 1024),
+            buf: Vec::with_capacity(simx_protocol::BUFFER_KEEP),
             timeout,
             seq: 0,
             outbox: Outbox::default(),
@@ -364,15 +373,73 @@ impl Link {
         self.lost.get_or_insert_with(|| "finished".into());
     }
 
+    /// Write one frame whole. A frame larger than the socket takes at once
+    /// (a multi-megabyte signal, say) is written in pieces, taking in what
+    /// the server sends meanwhile: the server writes a reply before it reads
+    /// the next request, so a client that only wrote could wait on a server
+    /// waiting on it. Gives up when neither direction moves for the
+    /// connection's time-out.
     fn send_frame(&mut self, frame: &ClientFrame) -> Result<()> {
         let bytes = encode_frame(frame).map_err(|e| ClientError::Protocol(e.to_string()))?;
-        let stream = self
-            .stream
-            .as_mut()
-            .ok_or_else(|| ClientError::Disconnected("not connected".into()))?;
-        stream
-            .write_all(&bytes)
-            .map_err(|e| ClientError::Disconnected(e.to_string()))
+        let lost = |e: std::io::Error| ClientError::Disconnected(e.to_string());
+        let mut sent = 0;
+        let mut last_progress = Instant::now();
+        while sent < bytes.len() {
+            let stream = self
+                .stream
+                .as_mut()
+                .ok_or_else(|| ClientError::Disconnected("not connected".into()))?;
+            match stream.write(&bytes[sent..]) {
+                Ok(0) => {
+                    return Err(ClientError::Disconnected(
+                        "the server closed the connection".into(),
+                    ))
+                }
+                Ok(n) => {
+                    sent += n;
+                    last_progress = Instant::now();
+                    continue;
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                Err(e)
+                    if matches!(
+                        e.kind(),
+                        std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+                    ) => {}
+                Err(e) => return Err(lost(e)),
+            }
+            // The socket is full: take in whatever the server has sent.
+            if !self.nonblocking {
+                stream.set_nonblocking(true).map_err(lost)?;
+                self.nonblocking = true;
+            }
+            loop {
+                match stream.read(&mut self.chunk) {
+                    Ok(0) => {
+                        return Err(ClientError::Disconnected(
+                            "the server closed the connection".into(),
+                        ))
+                    }
+                    Ok(n) => {
+                        self.buf.extend_from_slice(&self.chunk[..n]);
+                        last_progress = Instant::now();
+                    }
+                    Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                    Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => break,
+                    Err(e) => return Err(lost(e)),
+                }
+            }
+            if last_progress.elapsed() > self.timeout {
+                return Err(ClientError::Disconnected(format!(
+                    "the server took no data for {:?}",
+                    self.timeout
+                )));
+            }
+            // Wait up to WRITE_WAIT for room: a blocking write with a time-out.
+            stream.set_nonblocking(false).map_err(lost)?;
+            self.nonblocking = false;
+        }
+        Ok(())
     }
 
     /// Read one server frame, waiting until `deadline` (None: only what is already available).
@@ -384,6 +451,7 @@ impl Link {
             match try_decode::<ServerFrame>(&self.buf) {
                 Ok(Some((frame, used))) => {
                     self.buf.drain(..used);
+                    simx_protocol::shrink_after_burst(&mut self.buf);
                     return Ok(Some(frame));
                 }
                 Ok(None) => {}

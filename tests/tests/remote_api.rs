@@ -526,3 +526,32 @@ fn a_paused_batch_longer_than_a_request_arrives_whole_and_in_order() {
         (ReturnCode::OK, 2)
     );
 }
+
+/// Large values both ways at once: the server writes a reply before it
+/// reads the next request, so a client writing a 12 MiB request while a
+/// 12 MiB reply comes back must take the reply in as it writes.
+#[test]
+fn large_values_both_ways_at_once_neither_block_nor_lose_the_connection() {
+    let server = spawn_server("empty_room");
+    let mut c = connect(&server, "big");
+    let value = vec![9u8; 12 << 20];
+    assert_eq!(
+        c.set_string_signal("big", &value, OpMode::OneshotWait),
+        ReturnCode::OK
+    );
+    for k in 0..3 {
+        c.get_string_signal("big", OpMode::Oneshot);
+        c.set_string_signal(&format!("copy{k}"), &value, OpMode::Oneshot);
+    }
+    assert_eq!(c.get_ping_time().0, ReturnCode::OK, "still connected");
+    assert_eq!(
+        c.get_string_signal("big", OpMode::Buffer),
+        (ReturnCode::OK, value.clone())
+    );
+    let mut check = connect(&server, "check");
+    for k in 0..3 {
+        let (rc, copy) = check.get_string_signal(&format!("copy{k}"), OpMode::OneshotWait);
+        assert_eq!(rc, ReturnCode::OK);
+        assert!(copy == value, "copy{k} differs");
+    }
+}
