@@ -123,3 +123,15 @@ pub fn read_frame<T: DeserializeOwned, R: Read>(r: &mut R) -> Result<Option<T>, 
     })?;
     decode_body(&body).map(Some)
 }
+
+/// Capacity a connection's frame buffers keep between frames, bytes.
+pub const BUFFER_KEEP: usize = 64 * 1024;
+
+/// Give back what a large frame made `buf` grow to, once it holds no more
+/// than [`BUFFER_KEEP`]: otherwise every connection that once sent or got
+/// a 16 MiB frame would hold 16 MiB for as long as it stays open.
+pub fn shrink_after_burst(buf: &mut Vec<u8>) {
+    if buf.capacity() > 4 * BUFFER_KEEP && buf.len() <= BUFFER_KEEP {
+        buf.shrink_to(BUFFER_KEEP);
+    }
+}

@@ -18,8 +18,8 @@ pub mod packed;
 pub mod types;
 
 pub use codec::{
-    decode_body, encode_frame, encode_frame_into, frame_len, read_frame, try_decode, write_frame,
-    MAX_FRAME_LEN,
+    decode_body, encode_frame, encode_frame_into, frame_len, read_frame, shrink_after_burst,
+    try_decode, write_frame, BUFFER_KEEP, MAX_FRAME_LEN,
 };
 pub use error::ProtocolError;
 pub use message::*;

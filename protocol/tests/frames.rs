@@ -181,3 +181,19 @@ fn garbage_bodies_never_panic() {
     frame.extend_from_slice(&body);
     assert!(try_decode::<ClientFrame>(&frame).is_err());
 }
+
+#[test]
+fn buffers_give_back_what_a_large_frame_took() {
+    use simx_protocol::{shrink_after_burst, BUFFER_KEEP};
+    let mut buf: Vec<u8> = Vec::with_capacity(16 << 20);
+    buf.extend_from_slice(&[1, 2, 3]);
+    shrink_after_burst(&mut buf);
+    assert!(buf.capacity() < 4 * BUFFER_KEEP, "{}", buf.capacity());
+    assert_eq!(buf, [1, 2, 3]);
+    // Still holding the start of a large frame: kept as it is.
+    let mut partial = vec![0u8; 1 << 20];
+    partial.reserve(15 << 20);
+    let cap = partial.capacity();
+    shrink_after_burst(&mut partial);
+    assert_eq!(partial.capacity(), cap);
+}

@@ -178,7 +178,7 @@ impl FrameReader {
         FrameReader {
             rd,
             poll,
-            buf: Vec::with_capacity(64 * 1024),
+            buf: Vec::with_capacity(simx_protocol::BUFFER_KEEP),
             chunk: vec![0; 64 * 1024].into_boxed_slice(),
             spin: Duration::ZERO,
             gap_estimate: Duration::ZERO,
@@ -206,6 +206,7 @@ impl FrameReader {
             match simx_protocol::try_decode::<ClientFrame>(&self.buf) {
                 Ok(Some((frame, used))) => {
                     self.buf.drain(..used);
+                    simx_protocol::shrink_after_burst(&mut self.buf);
                     self.gap_estimate = (self.gap_estimate * 3 + asked.elapsed()) / 4;
                     return Ok(Some(frame));
                 }
@@ -399,7 +400,7 @@ impl Connection {
         kill: &mut watch::Receiver<bool>,
     ) -> Result<()> {
         // Encoded replies not yet written; always empty while waiting for the network.
-        let mut out = Vec::with_capacity(64 * 1024);
+        let mut out = Vec::with_capacity(simx_protocol::BUFFER_KEEP);
         loop {
             // A lone client in lockstep gets its next request read sooner by
             // polling than by a wake-up; with company the thread is shared,
@@ -496,6 +497,7 @@ impl Connection {
             if !rd.frame_buffered() {
                 wr.write_all(&out).await?;
                 out.clear();
+                simx_protocol::shrink_after_burst(&mut out);
             }
         }
     }

@@ -49,8 +49,9 @@ last line of stdout.
             it hits) [--obstacles 10 --field 100 --scans 2000]
   lockstep  N synchronous clients over loopback TCP, each checking that it
             sees every step [--clients 1 --steps 10000]
-  churn     N connects and disconnects; server memory and open descriptors
-            [--connections 10000]
+  churn     N connects and disconnects; server memory and open descriptors;
+            then the memory of 100 idle connections that each sent one
+            10 MiB frame [--connections 10000]
   replay    record a run, then replay it checking every digest [--steps 10000]
   signals   a server holding N integer signals answers a batch of K
             updates to them [--signals 65000 --updates 10000]
@@ -829,12 +830,33 @@ fn churn_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
         }
     }
     let elapsed = t0.elapsed().as_secs_f64();
+
+    // Connections that each sent one large frame and then stay idle keep
+    // only small buffers.
+    const IDLE: usize = 100;
+    let before = resident_kib();
+    let big = vec![7u8; 10 << 20];
+    let mut idle = Vec::with_capacity(IDLE);
+    for _ in 0..IDLE {
+        let mut simx = Simx::start(&addr, false, Duration::from_secs(60), "burst")?;
+        // The same signal each time, so the signals hold 10 MiB in all.
+        if simx.set_string_signal("burst", &big, OpMode::OneshotWait) != ReturnCode::OK {
+            bail!("setting a 10 MiB signal failed");
+        }
+        idle.push(simx);
+    }
+    let after = resident_kib();
+    eprintln!(
+        "{IDLE} idle connections that each sent a 10 MiB frame: resident {before} KiB -> {after} KiB"
+    );
+    drop(idle);
     server.stop()?;
     Ok(json!({
         "bench": "churn",
         "connections": a.connections,
         "connections_per_s": a.connections as f64 / elapsed,
         "rss_kib": samples,
+        "idle_after_10mib_frames": {"connections": IDLE, "rss_kib_before": before, "rss_kib_after": after},
     }))
 }
 
