@@ -493,8 +493,10 @@ impl Connection {
                 return Err(Error::Protocol(reason));
             }
             // When the client's next request is already here (a non-waiting
-            // call followed by a trigger, say), answer both with one write.
-            if !rd.frame_buffered() {
+            // call followed by a trigger, say), answer both with one write,
+            // but only small replies: pipelined requests for large values
+            // would otherwise pile their replies up here.
+            if !rd.frame_buffered() || out.len() > simx_protocol::BUFFER_KEEP {
                 wr.write_all(&out).await?;
                 out.clear();
                 simx_protocol::shrink_after_burst(&mut out);
