@@ -181,6 +181,7 @@ pub enum Call {
         /// Signal name.
         name: String,
         /// Raw value.
+        #[serde(with = "crate::packed::bytes")]
         value: Vec<u8>,
     },
     /// `simxClearStringSignal` (an empty name clears all).
@@ -330,7 +331,7 @@ pub enum Value {
     /// An integer signal.
     Int(i32),
     /// A string signal.
-    Bytes(Vec<u8>),
+    Bytes(#[serde(with = "crate::packed::bytes")] Vec<u8>),
     /// `simxReadVisionSensor`'s result.
     Vision {
         /// Detection state.

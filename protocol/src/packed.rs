@@ -111,6 +111,23 @@ pub mod vec {
     }
 }
 
+/// `#[serde(with = "packed::bytes")]` for `Vec<u8>`: the same bytes on the
+/// wire as serde's default (a length, then one byte each), written and read
+/// as one copy instead of one serde call per byte.
+pub mod bytes {
+    use super::*;
+
+    /// Serialize as one byte string.
+    pub fn serialize<S: Serializer>(v: &[u8], s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_bytes(v)
+    }
+
+    /// Deserialize from one byte string.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<u8>, D::Error> {
+        d.deserialize_byte_buf(BytesVisitor)
+    }
+}
+
 /// `#[serde(with = "packed::vec_of_vec")]` for `Vec<Vec<T>>`.
 pub mod vec_of_vec {
     use super::*;
@@ -193,6 +210,22 @@ mod tests {
         assert_eq!(back, s);
         // One byte string per array: about 4 bytes per f32, not more.
         assert!(bytes.len() < 1370 * 4 + 200, "{} bytes", bytes.len());
+    }
+
+    #[test]
+    fn packed_bytes_are_the_default_encoding_of_a_byte_vector() {
+        #[derive(Debug, PartialEq, Serialize, Deserialize)]
+        struct Plain(Vec<u8>);
+        #[derive(Debug, PartialEq, Serialize, Deserialize)]
+        struct Packed(#[serde(with = "super::bytes")] Vec<u8>);
+        for len in [0usize, 1, 250, 251, 65_536, 1 << 20] {
+            let data: Vec<u8> = (0..len).map(|i| (i * 7) as u8).collect();
+            let plain = crate::encode_frame(&Plain(data.clone())).unwrap();
+            let packed = crate::encode_frame(&Packed(data.clone())).unwrap();
+            assert_eq!(plain, packed, "length {len}");
+            let (back, _): (Packed, usize) = crate::try_decode(&plain).unwrap().unwrap();
+            assert_eq!(back.0, data);
+        }
     }
 
     #[test]

@@ -55,6 +55,7 @@ pub enum WorldCommand {
         /// Name.
         name: String,
         /// Value.
+        #[serde(with = "simx_protocol::packed::bytes")]
         value: Vec<u8>,
     },
     /// Clear string signals (empty name: all).
