@@ -10,7 +10,7 @@ use simx_protocol::{frame_len, ClientFrame, ServerFrame, PROTOCOL_NAME, PROTOCOL
 use tokio::io::AsyncWriteExt;
 use tokio::net::{TcpListener, TcpStream};
 use tokio::sync::mpsc::UnboundedSender;
-use tokio::sync::{oneshot, watch, Semaphore};
+use tokio::sync::{oneshot, watch, OwnedSemaphorePermit, Semaphore};
 use tokio::task::JoinSet;
 use tracing::{info, info_span, warn, Instrument};
 
@@ -27,13 +27,20 @@ pub struct ServerConfig {
     /// Time a new connection has to send its handshake.
     pub handshake_timeout: Duration,
     /// Longest a connection waits for the client to take any byte of its
-    /// replies; a client that stops reading is dropped.
+    /// replies, and longest a frame may take to arrive whole once its first
+    /// byte has; a client that stops reading, or stops halfway through a
+    /// frame, is dropped.
     pub stall_timeout: Duration,
+    /// Most bytes of large incoming frames (over 64 KiB) held at once across
+    /// all connections. A connection whose large frame does not fit waits
+    /// for room before reading it; small frames never wait.
+    pub frame_memory: usize,
 }
 
 impl ServerConfig {
     /// Defaults for a scene: real-time pacing, barrier lockstep, 10 s client
-    /// time-out, 1024 clients, 10 s for a handshake and for a stalled write.
+    /// time-out, 1024 clients, 10 s for a handshake and for a stalled frame,
+    /// 1 GiB for large frames being read.
     pub fn new(scene: Arc<simx_scenes::Scene>) -> ServerConfig {
         ServerConfig {
             sim: SimConfig {
@@ -49,6 +56,7 @@ impl ServerConfig {
             max_clients: 1024,
             handshake_timeout: Duration::from_secs(10),
             stall_timeout: Duration::from_secs(10),
+            frame_memory: 1 << 30,
         }
     }
 }
@@ -68,6 +76,7 @@ pub async fn run(
     let sim_task = tokio::spawn(run_sim(config.sim.clone(), sim_rx));
     let (stop_tx, stop_rx) = watch::channel(false);
     let limit = Arc::new(Semaphore::new(config.max_clients));
+    let frame_memory = Arc::new(FrameMemory::new(config.frame_memory));
     let next_id = Arc::new(AtomicU32::new(1));
     let active = Arc::new(AtomicUsize::new(0));
     let mut tasks = JoinSet::new();
@@ -99,6 +108,7 @@ pub async fn run(
                     time_step,
                     handshake_timeout: config.handshake_timeout,
                     stall_timeout: config.stall_timeout,
+                    frame_memory: frame_memory.clone(),
                 };
                 let span = info_span!("client", id, %peer);
                 tasks.spawn(async move {
@@ -148,6 +158,40 @@ struct Connection {
     time_step: f64,
     handshake_timeout: Duration,
     stall_timeout: Duration,
+    frame_memory: Arc<FrameMemory>,
+}
+
+/// The memory that large incoming frames share, in KiB permits.
+struct FrameMemory {
+    permits: Arc<Semaphore>,
+    kib: usize,
+}
+
+impl FrameMemory {
+    fn new(bytes: usize) -> FrameMemory {
+        let kib = (bytes / 1024).min(Semaphore::MAX_PERMITS);
+        FrameMemory {
+            permits: Arc::new(Semaphore::new(kib)),
+            kib,
+        }
+    }
+
+    /// Wait until a frame of `len` bytes fits, and take its room.
+    async fn take(&self, len: usize) -> Result<OwnedSemaphorePermit> {
+        let kib = len.div_ceil(1024);
+        if kib > self.kib {
+            return Err(Error::Protocol(format!(
+                "a frame of {len} bytes is larger than the server's memory for frames ({} KiB)",
+                self.kib
+            )));
+        }
+        let kib = u32::try_from(kib).map_err(|_| Error::Protocol("frame too large".into()))?;
+        self.permits
+            .clone()
+            .acquire_many_owned(kib)
+            .await
+            .map_err(|_| Error::Protocol("the server is shutting down".into()))
+    }
 }
 
 /// Reads client frames off one connection into a buffer of its own, so the
@@ -164,10 +208,27 @@ struct FrameReader {
     spin: Duration,
     /// Moving average of how long requests took to arrive once asked for.
     gap_estimate: Duration,
+    /// Room held for the large frame being read.
+    room: Option<OwnedSemaphorePermit>,
+    frame_memory: Arc<FrameMemory>,
+    /// When the frame being read must be complete.
+    frame_deadline: Option<std::time::Instant>,
+    stall_timeout: Duration,
+}
+
+/// A frame as read, with the room it holds among the large frames.
+struct Incoming {
+    frame: ClientFrame,
+    /// Held until the frame's reply is written; `None` for a small frame.
+    room: Option<OwnedSemaphorePermit>,
 }
 
 impl FrameReader {
-    fn new(rd: tokio::net::tcp::OwnedReadHalf) -> FrameReader {
+    fn new(
+        rd: tokio::net::tcp::OwnedReadHalf,
+        frame_memory: Arc<FrameMemory>,
+        stall_timeout: Duration,
+    ) -> FrameReader {
         use std::os::fd::AsFd;
         let poll = rd
             .as_ref()
@@ -182,12 +243,22 @@ impl FrameReader {
             chunk: vec![0; 64 * 1024].into_boxed_slice(),
             spin: Duration::ZERO,
             gap_estimate: Duration::ZERO,
+            room: None,
+            frame_memory,
+            frame_deadline: None,
+            stall_timeout,
         }
     }
 
     /// True if a whole frame is already buffered.
     fn frame_buffered(&self) -> bool {
         complete_frame_buffered(&self.buf)
+    }
+
+    /// The body length of the frame being read, once its header is here.
+    fn announced_len(&self) -> Option<usize> {
+        let header: [u8; 4] = self.buf.get(..4)?.try_into().ok()?;
+        frame_len(header).ok()
     }
 
     /// The next frame; `None` on a clean end of stream between frames.
@@ -198,7 +269,12 @@ impl FrameReader {
     /// With a spin set, and while recent requests came within it, the socket
     /// is polled before the task sleeps: a lone lockstep client's next
     /// request then costs no wake-up of the server thread.
-    async fn next(&mut self) -> Result<Option<ClientFrame>> {
+    ///
+    /// A frame over [`simx_protocol::BUFFER_KEEP`] bytes is read only once
+    /// it has room in the shared frame memory, and every frame must arrive
+    /// whole within the stall time-out of its first byte (or of getting
+    /// its room).
+    async fn next(&mut self) -> Result<Option<Incoming>> {
         let asked = std::time::Instant::now();
         let spin_until =
             (!self.spin.is_zero() && self.gap_estimate < self.spin).then(|| asked + self.spin);
@@ -208,10 +284,23 @@ impl FrameReader {
                     self.buf.drain(..used);
                     simx_protocol::shrink_after_burst(&mut self.buf);
                     self.gap_estimate = (self.gap_estimate * 3 + asked.elapsed()) / 4;
-                    return Ok(Some(frame));
+                    self.frame_deadline = None;
+                    return Ok(Some(Incoming {
+                        frame,
+                        room: self.room.take(),
+                    }));
                 }
                 Ok(None) => {}
                 Err(e) => return Err(Error::Protocol(e.to_string())),
+            }
+            if !self.buf.is_empty() && self.frame_deadline.is_none() {
+                self.frame_deadline = Some(std::time::Instant::now() + self.stall_timeout);
+            }
+            if let Some(len) = self.announced_len() {
+                if len > simx_protocol::BUFFER_KEEP && self.room.is_none() {
+                    self.room = Some(self.frame_memory.take(len).await?);
+                    self.frame_deadline = Some(std::time::Instant::now() + self.stall_timeout);
+                }
             }
             if let (Some(until), Some(poll)) = (spin_until, self.poll.as_mut()) {
                 if std::time::Instant::now() < until {
@@ -234,7 +323,19 @@ impl FrameReader {
             let n = match self.rd.try_read(&mut self.chunk) {
                 Ok(n) => n,
                 Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
-                    self.rd.readable().await?;
+                    match self.frame_deadline {
+                        None => self.rd.readable().await?,
+                        Some(deadline) => {
+                            tokio::time::timeout_at(deadline.into(), self.rd.readable())
+                                .await
+                                .map_err(|_| {
+                                    Error::Protocol(format!(
+                                        "a frame did not arrive whole within {:?}",
+                                        self.stall_timeout
+                                    ))
+                                })??
+                        }
+                    }
                     continue;
                 }
                 Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
@@ -322,7 +423,7 @@ impl Connection {
         stream.set_nodelay(true)?;
         let (rd, wr) = stream.into_split();
         let mut wr = self.writer(wr);
-        let mut rd = FrameReader::new(rd);
+        let mut rd = FrameReader::new(rd, self.frame_memory.clone(), self.stall_timeout);
         let hello = match tokio::time::timeout(self.handshake_timeout, rd.next()).await {
             Err(_) => {
                 let reason = "no handshake within the time-out".to_string();
@@ -344,7 +445,7 @@ impl Connection {
             Ok(Ok(None)) => return Ok(()),
             Ok(Ok(Some(f))) => f,
         };
-        let name = match hello {
+        let name = match hello.frame {
             ClientFrame::Hello {
                 protocol,
                 version,
@@ -421,6 +522,12 @@ impl Connection {
                     wr.write_last(&mut out, &ServerFrame::Shutdown).await;
                     return Ok(());
                 }
+            };
+            // A large request's room is held until its reply is written.
+            let (frame, _room) = match frame {
+                Ok(Some(incoming)) => (Ok(Some(incoming.frame)), incoming.room),
+                Ok(None) => (Ok(None), None),
+                Err(e) => (Err(e), None),
             };
             let request = match frame {
                 Ok(None) => {

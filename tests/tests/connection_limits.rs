@@ -139,3 +139,86 @@ fn a_client_that_stops_reading_is_dropped_and_its_claim_released() {
     let mut rest = Vec::new();
     assert!(matches!(stuck.read_to_end(&mut rest), Ok(0) | Err(_)));
 }
+
+/// Write the first `sent` bytes of a request frame whose body is `len` bytes.
+fn start_a_large_frame(s: &mut std::net::TcpStream, len: usize, sent: usize) {
+    use std::io::Write;
+    let mut bytes = (len as u32).to_le_bytes().to_vec();
+    bytes.resize(4 + sent, 0);
+    s.write_all(&bytes).unwrap();
+}
+
+#[test]
+fn large_frames_share_a_memory_budget_and_a_stalled_one_is_dropped() {
+    let stall = Duration::from_millis(800);
+    let server = spawn_with("empty_room", |c| {
+        c.stall_timeout = stall;
+        c.frame_memory = 20 << 20;
+    });
+    let mut bystander = connect(&server, "bystander");
+
+    // A client announces a 15 MiB frame, sends 1 MiB of it and stops.
+    let mut staller = raw_connect(&server, "staller");
+    start_a_large_frame(&mut staller, 15 << 20, 1 << 20);
+    // Loopback delivers those bytes at once; the server's thread, which
+    // runs every connection, wakes the staller's task on its next turn,
+    // and takes its room before anything else it reads. Round trips on
+    // another connection give it those turns.
+    for _ in 0..200 {
+        assert_eq!(bystander.get_ping_time().0, ReturnCode::OK);
+    }
+
+    // A 10 MiB request does not fit beside it: it waits for the staller to go.
+    let addr = server.addr();
+    let big = std::thread::spawn(move || {
+        let mut s = std::net::TcpStream::connect(addr).unwrap();
+        s.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
+        let hello = simx_protocol::ClientFrame::Hello {
+            protocol: simx_protocol::PROTOCOL_NAME.into(),
+            version: simx_protocol::PROTOCOL_VERSION,
+            client_name: "big".into(),
+        };
+        simx_protocol::write_frame(&mut s, &hello).unwrap();
+        assert!(matches!(
+            read_frame::<ServerFrame, _>(&mut s),
+            Ok(Some(ServerFrame::Welcome { .. }))
+        ));
+        let set = Call::SetStringSignal {
+            name: "big".into(),
+            value: vec![1; 10 << 20],
+        };
+        let asked = Instant::now();
+        send_request(&mut s, 1, vec![set], WireMode::Once);
+        let results = read_results(&mut s, 1);
+        (asked.elapsed(), results)
+    });
+    // Small calls do not wait.
+    assert_eq!(bystander.get_ping_time().0, ReturnCode::OK);
+    assert!(!big.is_finished(), "the large request waits for room");
+
+    // The staller is dropped when its frame is overdue, and the large request goes through.
+    match frames_until_closed(&mut staller).as_slice() {
+        [ServerFrame::Fatal { reason }] => {
+            assert!(reason.contains("did not arrive whole"), "{reason}")
+        }
+        other => panic!("expected one Fatal frame, got {other:?}"),
+    }
+    let (waited, results) = big.join().unwrap();
+    assert!(matches!(&results[..], [CallResult::Ok(_)]), "{results:?}");
+    assert!(
+        waited >= stall / 4,
+        "answered after {waited:?}, before the staller left"
+    );
+
+    // A frame larger than all the frame memory is refused at once.
+    let server = spawn_with("empty_room", |c| c.frame_memory = 4 << 20);
+    let mut s = raw_connect(&server, "too big");
+    start_a_large_frame(&mut s, 5 << 20, 0);
+    match frames_until_closed(&mut s).as_slice() {
+        [ServerFrame::Fatal { reason }] => assert!(
+            reason.contains("larger than the server's memory"),
+            "{reason}"
+        ),
+        other => panic!("expected one Fatal frame, got {other:?}"),
+    }
+}
