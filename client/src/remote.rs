@@ -378,7 +378,7 @@ impl Link {
     /// the server sends meanwhile: the server writes a reply before it reads
     /// the next request, so a client that only wrote could wait on a server
     /// waiting on it. Gives up when neither direction moves for the
-    /// connection's time-out.
+    /// connection's time-out (at least 1 s).
     fn send_frame(&mut self, frame: &ClientFrame) -> Result<()> {
         let bytes = encode_frame(frame).map_err(|e| ClientError::Protocol(e.to_string()))?;
         let lost = |e: std::io::Error| ClientError::Disconnected(e.to_string());
@@ -429,10 +429,11 @@ impl Link {
                     Err(e) => return Err(lost(e)),
                 }
             }
-            if last_progress.elapsed() > self.timeout {
+            // At least a second, whatever time-out blocking calls were given.
+            let patience = self.timeout.max(Duration::from_secs(1));
+            if last_progress.elapsed() > patience {
                 return Err(ClientError::Disconnected(format!(
-                    "the server took no data for {:?}",
-                    self.timeout
+                    "the server took no data for {patience:?}"
                 )));
             }
             // Wait up to WRITE_WAIT for room: a blocking write with a time-out.

@@ -555,3 +555,41 @@ fn large_values_both_ways_at_once_neither_block_nor_lose_the_connection() {
         assert!(copy == value, "copy{k} differs");
     }
 }
+
+/// A server that never reads: a large request gives up after the
+/// connection's time-out (at least 1 s) instead of blocking for ever.
+#[test]
+fn a_large_request_to_a_server_that_never_reads_gives_up() {
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let addr = listener.local_addr().unwrap();
+    let (done_tx, done_rx) = std::sync::mpsc::channel::<()>();
+    let fake = std::thread::spawn(move || {
+        let (mut s, _) = listener.accept().unwrap();
+        let _hello: ClientFrame = simx_protocol::read_frame(&mut s).unwrap().unwrap();
+        let welcome = ServerFrame::Welcome {
+            version: simx_protocol::PROTOCOL_VERSION,
+            client_id: 1,
+            scene: "x".into(),
+            time_step: 0.05,
+        };
+        s.write_all(&encode_frame(&welcome).unwrap()).unwrap();
+        // Hold the connection open, reading nothing, until the test is done.
+        let _ = done_rx.recv();
+    });
+    let mut c = Simx::start(&addr.to_string(), false, Duration::from_millis(300), "t").unwrap();
+    let t = std::time::Instant::now();
+    let rc = c.set_string_signal("big", &vec![0u8; 15 << 20], OpMode::OneshotWait);
+    let waited = t.elapsed();
+    assert_eq!(rc, ReturnCode::LOCAL_ERROR);
+    assert!(
+        waited >= Duration::from_secs(1) && waited < Duration::from_secs(10),
+        "{waited:?}"
+    );
+    assert_eq!(
+        c.get_ping_time().0,
+        ReturnCode::LOCAL_ERROR,
+        "the connection is gone"
+    );
+    done_tx.send(()).unwrap();
+    fake.join().unwrap();
+}
