@@ -36,9 +36,8 @@ use simx_protocol::{
     PROTOCOL_NAME, PROTOCOL_VERSION,
 };
 
-use crate::outbox::Outbox;
-
 use crate::error::{ClientError, Result};
+use crate::outbox::Outbox;
 
 /// One entry of the inbox: the latest reply for a call.
 #[derive(Debug, Clone)]
