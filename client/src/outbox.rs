@@ -35,14 +35,23 @@ impl Outbox {
     }
 
     /// Take every queued call, in order, as batches of at most `max` calls
-    /// (one empty batch if nothing is queued).
-    pub(crate) fn take_batches(&mut self, max: usize) -> Vec<Vec<Command>> {
+    /// and at most `max_bytes` by [`Command::encoded_len_bound`] (one empty
+    /// batch if nothing is queued; a call larger than `max_bytes` alone
+    /// goes in a batch of its own).
+    pub(crate) fn take_batches(&mut self, max: usize, max_bytes: usize) -> Vec<Vec<Command>> {
         self.index.clear();
         let mut batches = vec![Vec::new()];
+        let mut bytes = 0;
         for command in std::mem::take(&mut self.slots).into_iter().flatten() {
-            if batches.last().is_some_and(|b| b.len() == max) {
+            let size = command.encoded_len_bound();
+            let full = batches
+                .last()
+                .is_some_and(|b| b.len() == max || (!b.is_empty() && bytes + size > max_bytes));
+            if full {
                 batches.push(Vec::new());
+                bytes = 0;
             }
+            bytes += size;
             if let Some(batch) = batches.last_mut() {
                 batch.push(command);
             }
@@ -89,11 +98,11 @@ mod tests {
         o.push(stream_a.clone());
         assert_eq!(o.index.len(), 3);
         assert_eq!(
-            o.take_batches(10),
+            o.take_batches(10, usize::MAX),
             vec![vec![set("b", 2), set("a", 3), stream_a]]
         );
         assert!(o.is_empty());
-        assert_eq!(o.take_batches(10), vec![Vec::<Command>::new()]);
+        assert_eq!(o.take_batches(10, usize::MAX), vec![Vec::<Command>::new()]);
     }
 
     #[test]
@@ -109,7 +118,7 @@ mod tests {
             o.push(set(&format!("t{k}"), k));
         }
         assert!(o.slots.len() <= 2 * o.index.len() + 64, "compacted");
-        let batches = o.take_batches(8);
+        let batches = o.take_batches(8, usize::MAX);
         assert_eq!(
             batches.iter().map(Vec::len).collect::<Vec<_>>(),
             [8, 8, 8, 3]
@@ -120,5 +129,28 @@ mod tests {
             .chain((0..20).map(|k| set(&format!("t{k}"), k)))
             .collect();
         assert_eq!(all, expected);
+    }
+
+    #[test]
+    fn batches_also_close_at_their_size_bound() {
+        let value = |name: &str, len: usize| Command {
+            call: Call::SetStringSignal {
+                name: name.into(),
+                value: vec![0; len],
+            },
+            mode: WireMode::Once,
+        };
+        let mut o = Outbox::default();
+        for (name, len) in [("a", 600), ("b", 300), ("c", 300), ("d", 2000), ("e", 1)] {
+            o.push(value(name, len));
+        }
+        // Bounds 665, 365, 365, 2065, 66; 1000 bytes a batch: a + b would
+        // be 1030, b + c fit, d is too large for any batch and goes alone.
+        let sizes: Vec<Vec<usize>> = o
+            .take_batches(100, 1000)
+            .iter()
+            .map(|b| b.iter().map(Command::encoded_len_bound).collect())
+            .collect();
+        assert_eq!(sizes, [vec![665], vec![365, 365], vec![2065], vec![66]]);
     }
 }

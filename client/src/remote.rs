@@ -33,7 +33,7 @@ use std::time::{Duration, Instant};
 use simx_protocol::{
     encode_frame, try_decode, Call, CallKey, CallResult, ClientFrame, Command, HokuyoScan, OpMode,
     ReplyHeader, Request, ReturnCode, ServerFrame, Value, WireMode, MAX_COMMANDS_PER_REQUEST,
-    PROTOCOL_NAME, PROTOCOL_VERSION,
+    PROTOCOL_NAME, PROTOCOL_VERSION, REQUEST_OVERHEAD,
 };
 
 use crate::error::{ClientError, Result};
@@ -108,6 +108,10 @@ pub const DEFAULT_SPIN: Duration = Duration::from_micros(100);
 
 /// Bytes asked of the socket per read.
 const READ_CHUNK: usize = 64 * 1024;
+
+/// Most bytes of commands in one request (by their size bounds), so that
+/// every request fits in a frame.
+const MAX_BATCH_BYTES: usize = simx_protocol::MAX_FRAME_LEN as usize - REQUEST_OVERHEAD;
 
 /// Longest a blocking write waits for room in the socket before the
 /// writer looks for incoming data.
@@ -589,15 +593,18 @@ impl Link {
     }
 
     /// Send the outbox (possibly empty) as requests of at most
-    /// [`MAX_COMMANDS_PER_REQUEST`] calls (one request unless the outbox is
-    /// longer); returns the seq of the last.
+    /// [`MAX_COMMANDS_PER_REQUEST`] calls and [`MAX_BATCH_BYTES`] (one
+    /// request unless the outbox is larger); returns the seq of the last.
     fn send_outbox(&mut self) -> Result<u64> {
         if self.lost.is_some() {
             return Err(ClientError::Disconnected(
                 self.lost.clone().unwrap_or_default(),
             ));
         }
-        for commands in self.outbox.take_batches(MAX_COMMANDS_PER_REQUEST) {
+        for commands in self
+            .outbox
+            .take_batches(MAX_COMMANDS_PER_REQUEST, MAX_BATCH_BYTES)
+        {
             self.seq += 1;
             let seq = self.seq;
             self.streaming |= commands.iter().any(|c| c.mode == WireMode::Stream);
@@ -729,7 +736,16 @@ impl Link {
             OpMode::Streaming => WireMode::Stream,
             OpMode::Discontinue => WireMode::Discontinue,
         };
-        self.outbox.push(Command { call, mode: wire });
+        let command = Command { call, mode: wire };
+        if command.encoded_len_bound() > MAX_BATCH_BYTES {
+            // It could never be sent: refuse it here rather than lose the connection over it.
+            tracing::warn!(
+                bytes = command.encoded_len_bound(),
+                "a call larger than a frame is refused"
+            );
+            return (ReturnCode::LOCAL_ERROR, None);
+        }
+        self.outbox.push(command);
         if mode == OpMode::OneshotWait {
             return match self.flush(true) {
                 Ok(true) => self.lookup(&key, true),

@@ -73,6 +73,21 @@ pub struct Command {
     pub mode: WireMode,
 }
 
+impl Command {
+    /// An upper bound of this command's encoded size, bytes: its name and
+    /// string value plus 64 for the tags, numbers and lengths.
+    pub fn encoded_len_bound(&self) -> usize {
+        let value = match &self.call {
+            Call::SetStringSignal { value, .. } => value.len(),
+            _ => 0,
+        };
+        64 + self.call.name().len() + value
+    }
+}
+
+/// Room in a frame for a request's own fields around its commands, bytes.
+pub const REQUEST_OVERHEAD: usize = 64;
+
 /// Most commands in one [`Request`]. A server refuses a longer request
 /// before running any of it; the client library splits its outbox into
 /// requests of at most this many. The cap keeps every reply within a frame

@@ -197,3 +197,34 @@ fn buffers_give_back_what_a_large_frame_took() {
     shrink_after_burst(&mut partial);
     assert_eq!(partial.capacity(), cap);
 }
+
+#[test]
+fn command_size_bounds_cover_their_encoding() {
+    let mut r = Rng(0x2545_F491_4F6C_DD1D);
+    for _ in 0..5000 {
+        if let ClientFrame::Request(request) = random_frame(&mut r) {
+            let bound: usize = REQUEST_OVERHEAD
+                + request
+                    .commands
+                    .iter()
+                    .map(Command::encoded_len_bound)
+                    .sum::<usize>();
+            let frame = ClientFrame::Request(request);
+            let len = encode_frame(&frame).unwrap().len();
+            assert!(len <= bound, "{len} > {bound}: {frame:?}");
+        }
+    }
+    // A long name and a long value count in full.
+    let big = Command {
+        call: Call::SetStringSignal {
+            name: "n".repeat(5000),
+            value: vec![7; 100_000],
+        },
+        mode: WireMode::Once,
+    };
+    let frame = ClientFrame::Request(Request {
+        seq: u64::MAX,
+        commands: vec![big.clone()],
+    });
+    assert!(encode_frame(&frame).unwrap().len() <= REQUEST_OVERHEAD + big.encoded_len_bound());
+}

@@ -529,7 +529,8 @@ fn a_paused_batch_longer_than_a_request_arrives_whole_and_in_order() {
 
 /// Large values both ways at once: the server writes a reply before it
 /// reads the next request, so a client writing a 12 MiB request while a
-/// 12 MiB reply comes back must take the reply in as it writes.
+/// 12 MiB reply comes back must take the reply in as it writes. Queued
+/// together, two 12 MiB values go out as two requests, each within a frame.
 #[test]
 fn large_values_both_ways_at_once_neither_block_nor_lose_the_connection() {
     let server = spawn_server("empty_room");
@@ -554,6 +555,13 @@ fn large_values_both_ways_at_once_neither_block_nor_lose_the_connection() {
         assert_eq!(rc, ReturnCode::OK);
         assert!(copy == value, "copy{k} differs");
     }
+    // A value no frame can hold is refused here, and the connection stays.
+    let huge = vec![0u8; 16 << 20];
+    assert_eq!(
+        c.set_string_signal("huge", &huge, OpMode::OneshotWait),
+        ReturnCode::LOCAL_ERROR
+    );
+    assert_eq!(c.get_ping_time().0, ReturnCode::OK);
 }
 
 /// A server that never reads: a large request gives up after the
