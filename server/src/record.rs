@@ -126,10 +126,16 @@ pub enum RecordEntry {
 /// (2: transcendental functions from libm).
 const RECORD_VERSION: u32 = 2;
 
+/// How long written entries may wait in the buffer before they go to the
+/// file: what a server killed hard (SIGKILL) can lose of its record.
+pub const RECORD_FLUSH_DELAY: std::time::Duration = std::time::Duration::from_millis(100);
+
 /// Writes a record as the server runs.
 #[derive(Debug)]
 pub struct Recorder {
     out: BufWriter<File>,
+    /// When the oldest entry not yet flushed was written.
+    unflushed_since: Option<std::time::Instant>,
 }
 
 impl Recorder {
@@ -143,7 +149,10 @@ impl Recorder {
             seed: world.seed(),
         };
         write_frame(&mut out, &header).map_err(|e| Error::Protocol(e.to_string()))?;
-        Ok(Recorder { out })
+        Ok(Recorder {
+            out,
+            unflushed_since: Some(std::time::Instant::now()),
+        })
     }
 
     /// Append one entry.
@@ -151,13 +160,22 @@ impl Recorder {
         let bytes =
             simx_protocol::encode_frame(entry).map_err(|e| Error::Protocol(e.to_string()))?;
         self.out.write_all(&bytes)?;
+        self.unflushed_since
+            .get_or_insert_with(std::time::Instant::now);
         Ok(())
     }
 
     /// Flush buffered entries to the file.
     pub fn flush(&mut self) -> Result<()> {
         self.out.flush()?;
+        self.unflushed_since = None;
         Ok(())
+    }
+
+    /// When the buffered entries are due to be flushed ([`RECORD_FLUSH_DELAY`]
+    /// after the oldest of them was written), if any are buffered.
+    pub fn flush_due(&self) -> Option<std::time::Instant> {
+        self.unflushed_since.map(|t| t + RECORD_FLUSH_DELAY)
     }
 }
 

@@ -180,6 +180,7 @@ pub async fn run_sim(config: SimConfig, mut rx: UnboundedReceiver<SimMsg>) -> Re
                 }
                 sim.advance();
             }
+            sim.flush_record_if_due();
             tokio::task::yield_now().await;
             continue;
         }
@@ -214,6 +215,7 @@ pub async fn run_sim(config: SimConfig, mut rx: UnboundedReceiver<SimMsg>) -> Re
             }
         }
         sim.advance();
+        sim.flush_record_if_due();
     }
     sim.shutdown();
     Ok(())
@@ -254,9 +256,10 @@ impl Sim {
     }
 
     fn next_deadline(&self) -> Option<Instant> {
-        let mut deadline = None;
+        let mut deadline = self.recorder.as_ref().and_then(Recorder::flush_due);
         if self.free_running() && self.config.pacing == Pacing::RealTime {
-            deadline = Some(self.next_free_step);
+            deadline =
+                Some(deadline.map_or(self.next_free_step, |d: Instant| d.min(self.next_free_step)));
         }
         if self.clients.values().any(|c| c.pending.is_some()) {
             let stall = Instant::now() + Duration::from_millis(100).min(self.config.client_timeout);
@@ -817,6 +820,19 @@ impl Sim {
             }
         }
         debug!(step = self.world.steps(), "stepped");
+    }
+
+    /// Flush the record if its buffered entries are due, so that a server
+    /// killed hard loses at most [`crate::record::RECORD_FLUSH_DELAY`] of it.
+    fn flush_record_if_due(&mut self) {
+        if let Some(rec) = &mut self.recorder {
+            if rec.flush_due().is_some_and(|due| Instant::now() >= due) {
+                if let Err(e) = rec.flush() {
+                    warn!(error = %e, "recording failed; recording stops");
+                    self.recorder = None;
+                }
+            }
+        }
     }
 
     fn shutdown(&mut self) {

@@ -114,13 +114,12 @@ fn listens_on_port_zero_and_says_where() {
     result.unwrap();
 }
 
-#[test]
-fn sigterm_stops_the_server_cleanly_with_its_record_complete() {
-    const STEPS: usize = 20;
-    let record = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("sigterm.rec");
+/// A record file in the tests' scratch directory, and a server recording to it.
+fn recording_server(name: &str) -> (std::process::Child, String, std::path::PathBuf) {
+    let record = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
     let _ = std::fs::remove_file(&record);
     let record_arg = record.to_str().unwrap();
-    let (mut child, addr) = start_server(&[
+    let (child, addr) = start_server(&[
         "--scene",
         "empty_room",
         "--mode",
@@ -128,37 +127,60 @@ fn sigterm_stops_the_server_cleanly_with_its_record_complete() {
         "--record",
         record_arg,
     ]);
-    let result = std::panic::catch_unwind(|| {
-        let (mut s, _) = handshake(&addr);
-        let mut ask = |seq: u64, calls: Vec<Call>| {
-            let commands = calls
-                .into_iter()
-                .map(|call| Wire {
-                    call,
-                    mode: WireMode::Once,
-                })
-                .collect();
-            let frame = ClientFrame::Request(Request { seq, commands });
-            s.write_all(&simx_protocol::encode_frame(&frame).unwrap())
-                .unwrap();
-            match simx_protocol::read_frame(&mut s).unwrap() {
-                Some(ServerFrame::Reply(r)) => {
-                    assert!(
-                        r.results.iter().all(|x| matches!(x, CallResult::Ok(_))),
-                        "{r:?}"
-                    );
-                }
-                other => panic!("expected a reply, got {other:?}"),
+    (child, addr, record)
+}
+
+/// Start the simulation and run `steps` synchronous steps over a raw connection.
+fn run_steps(addr: &str, steps: u64) {
+    let (mut s, _) = handshake(addr);
+    let mut ask = |seq: u64, calls: Vec<Call>| {
+        let commands = calls
+            .into_iter()
+            .map(|call| Wire {
+                call,
+                mode: WireMode::Once,
+            })
+            .collect();
+        let frame = ClientFrame::Request(Request { seq, commands });
+        s.write_all(&simx_protocol::encode_frame(&frame).unwrap())
+            .unwrap();
+        match simx_protocol::read_frame(&mut s).unwrap() {
+            Some(ServerFrame::Reply(r)) => {
+                assert!(
+                    r.results.iter().all(|x| matches!(x, CallResult::Ok(_))),
+                    "{r:?}"
+                );
             }
-        };
-        ask(
-            1,
-            vec![Call::Synchronous { enable: true }, Call::StartSimulation],
-        );
-        for k in 0..STEPS as u64 {
-            ask(2 + k, vec![Call::SynchronousTrigger]);
+            other => panic!("expected a reply, got {other:?}"),
         }
-    });
+    };
+    ask(
+        1,
+        vec![Call::Synchronous { enable: true }, Call::StartSimulation],
+    );
+    for k in 0..steps {
+        ask(2 + k, vec![Call::SynchronousTrigger]);
+    }
+}
+
+/// What `simx-server --replay` says of `record`.
+fn replay_says(record: &std::path::Path) -> String {
+    let out = server()
+        .args(["--replay", record.to_str().unwrap()])
+        .output()
+        .unwrap();
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    )
+}
+
+#[test]
+fn sigterm_stops_the_server_cleanly_with_its_record_complete() {
+    const STEPS: u64 = 20;
+    let (mut child, addr, record) = recording_server("sigterm.rec");
+    let result = std::panic::catch_unwind(|| run_steps(&addr, STEPS));
     let killed = Command::new("kill")
         .args(["-TERM", &child.id().to_string()])
         .status()
@@ -167,11 +189,37 @@ fn sigterm_stops_the_server_cleanly_with_its_record_complete() {
     let status = child.wait().unwrap();
     result.unwrap();
     assert_eq!(status.code(), Some(0), "a clean exit, not death by signal");
-    let out = server().args(["--replay", record_arg]).output().unwrap();
-    let said = String::from_utf8_lossy(&out.stdout);
+    let said = replay_says(&record);
     assert!(
         said.contains(&format!("replay ok: {STEPS} steps")),
-        "{said}{}",
-        String::from_utf8_lossy(&out.stderr)
+        "{said}"
+    );
+}
+
+#[test]
+fn a_record_reaches_the_disk_soon_after_the_server_goes_idle() {
+    const STEPS: u64 = 20;
+    let (mut child, addr, record) = recording_server("sigkill.rec");
+    let result = std::panic::catch_unwind(|| {
+        run_steps(&addr, STEPS);
+        // No shutdown: the server flushes its record within 0.1 s of going idle.
+        let deadline = std::time::Instant::now() + Duration::from_secs(10);
+        while !replay_says(&record).contains(&format!("replay ok: {STEPS} steps")) {
+            assert!(
+                std::time::Instant::now() < deadline,
+                "the record never reached the disk: {}",
+                replay_says(&record)
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    });
+    // Killed hard, it keeps what it has written.
+    child.kill().unwrap();
+    child.wait().unwrap();
+    result.unwrap();
+    let said = replay_says(&record);
+    assert!(
+        said.contains(&format!("replay ok: {STEPS} steps")),
+        "{said}"
     );
 }
