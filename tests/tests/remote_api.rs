@@ -8,6 +8,20 @@ use simx_client::{OpMode, ReturnCode, Simx};
 use simx_protocol::{encode_frame, ClientFrame, ServerFrame};
 use simx_tests::{connect, spawn_server};
 
+/// For fake servers: accept one client, read its Hello and welcome it.
+fn accept_and_welcome(listener: &std::net::TcpListener) -> std::net::TcpStream {
+    let (mut s, _) = listener.accept().unwrap();
+    let _hello: ClientFrame = simx_protocol::read_frame(&mut s).unwrap().unwrap();
+    let welcome = ServerFrame::Welcome {
+        version: simx_protocol::PROTOCOL_VERSION,
+        client_id: 1,
+        scene: "fake".into(),
+        time_step: 0.05,
+    };
+    s.write_all(&encode_frame(&welcome).unwrap()).unwrap();
+    s
+}
+
 #[test]
 fn handles_positions_and_orientations() {
     let server = spawn_server("multi_robot");
@@ -255,15 +269,7 @@ fn blocking_call_times_out_cleanly_on_a_stalled_server() {
     let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
     let addr = listener.local_addr().unwrap();
     let fake = std::thread::spawn(move || {
-        let (mut s, _) = listener.accept().unwrap();
-        let _hello: ClientFrame = simx_protocol::read_frame(&mut s).unwrap().unwrap();
-        let welcome = ServerFrame::Welcome {
-            version: 1,
-            client_id: 1,
-            scene: "x".into(),
-            time_step: 0.05,
-        };
-        s.write_all(&encode_frame(&welcome).unwrap()).unwrap();
+        let mut s = accept_and_welcome(&listener);
         let mut sink = [0u8; 1024];
         while let Ok(n) = s.read(&mut sink) {
             if n == 0 {
@@ -417,15 +423,7 @@ fn a_lying_server_gives_error_codes_not_panics() {
     let n = answers.len();
     let fake = std::thread::spawn(move || {
         for answer in answers {
-            let (mut s, _) = listener.accept().unwrap();
-            let _hello: ClientFrame = simx_protocol::read_frame(&mut s).unwrap().unwrap();
-            let welcome = ServerFrame::Welcome {
-                version: simx_protocol::PROTOCOL_VERSION,
-                client_id: 1,
-                scene: "liar".into(),
-                time_step: 0.05,
-            };
-            s.write_all(&encode_frame(&welcome).unwrap()).unwrap();
+            let mut s = accept_and_welcome(&listener);
             let _request: Option<ClientFrame> = simx_protocol::read_frame(&mut s).ok().flatten();
             let _ = s.write_all(&answer);
             // Keep the connection open until the client hangs up.
@@ -572,15 +570,7 @@ fn a_large_request_to_a_server_that_never_reads_gives_up() {
     let addr = listener.local_addr().unwrap();
     let (done_tx, done_rx) = std::sync::mpsc::channel::<()>();
     let fake = std::thread::spawn(move || {
-        let (mut s, _) = listener.accept().unwrap();
-        let _hello: ClientFrame = simx_protocol::read_frame(&mut s).unwrap().unwrap();
-        let welcome = ServerFrame::Welcome {
-            version: simx_protocol::PROTOCOL_VERSION,
-            client_id: 1,
-            scene: "x".into(),
-            time_step: 0.05,
-        };
-        s.write_all(&encode_frame(&welcome).unwrap()).unwrap();
+        let _s = accept_and_welcome(&listener);
         // Hold the connection open, reading nothing, until the test is done.
         let _ = done_rx.recv();
     });
