@@ -187,6 +187,12 @@ pub enum ReplayOutcome {
         /// Steps replayed.
         steps: u64,
     },
+    /// Every step's digest matched up to the end of the file, which cuts
+    /// an entry short: the recording server was killed while writing.
+    Truncated {
+        /// Steps replayed before the cut.
+        steps: u64,
+    },
     /// The first step whose digest differs.
     Diverged {
         /// The step.
@@ -217,7 +223,15 @@ pub fn replay(path: &Path) -> Result<ReplayOutcome> {
     )?;
     let mut world = World::new(Arc::new(scene), header.seed);
     let mut steps = 0;
-    while let Some(entry) = read_frame::<RecordEntry, _>(&mut input).map_err(bad)? {
+    loop {
+        let entry = match read_frame::<RecordEntry, _>(&mut input) {
+            Ok(Some(entry)) => entry,
+            Ok(None) => break,
+            Err(simx_protocol::ProtocolError::Truncated) => {
+                return Ok(ReplayOutcome::Truncated { steps })
+            }
+            Err(e) => return Err(bad(e)),
+        };
         match entry {
             RecordEntry::Apply { command, .. } => {
                 // A command the live server refused was not recorded; one that fails here is a divergence too.

@@ -191,7 +191,7 @@ fn sigterm_stops_the_server_cleanly_with_its_record_complete() {
     assert_eq!(status.code(), Some(0), "a clean exit, not death by signal");
     let said = replay_says(&record);
     assert!(
-        said.contains(&format!("replay ok: {STEPS} steps")),
+        said.contains(&format!("replay ok: {STEPS} steps (")),
         "{said}"
     );
 }
@@ -204,7 +204,7 @@ fn a_record_reaches_the_disk_soon_after_the_server_goes_idle() {
         run_steps(&addr, STEPS);
         // No shutdown: the server flushes its record within 0.1 s of going idle.
         let deadline = std::time::Instant::now() + Duration::from_secs(10);
-        while !replay_says(&record).contains(&format!("replay ok: {STEPS} steps")) {
+        while !replay_says(&record).contains(&format!("replay ok: {STEPS} steps (")) {
             assert!(
                 std::time::Instant::now() < deadline,
                 "the record never reached the disk: {}",
@@ -219,7 +219,19 @@ fn a_record_reaches_the_disk_soon_after_the_server_goes_idle() {
     result.unwrap();
     let said = replay_says(&record);
     assert!(
-        said.contains(&format!("replay ok: {STEPS} steps")),
+        said.contains(&format!("replay ok: {STEPS} steps (")),
+        "{said}"
+    );
+    // Cut in the middle of its last entry (killed while writing), it replays up to the cut.
+    let mut bytes = std::fs::read(&record).unwrap();
+    bytes.truncate(bytes.len() - 3);
+    std::fs::write(&record, bytes).unwrap();
+    let said = replay_says(&record);
+    assert!(
+        said.contains(&format!(
+            "replay ok: {} steps, then the record ends in the middle of an entry",
+            STEPS - 1
+        )),
         "{said}"
     );
 }

@@ -188,12 +188,15 @@ fn record_then_replay_reproduces_every_digest() {
     server.stop().unwrap();
     assert_eq!(replay(&file).unwrap(), ReplayOutcome::Ok { steps: 120 });
     assert_eq!(digests.len(), 120);
-    // A corrupted record is reported, not replayed.
+    // A record cut in the middle of its last entry replays up to the cut.
     let good = std::fs::read(&file).unwrap();
     let mut bytes = good.clone();
     bytes.truncate(good.len() - 3);
     std::fs::write(&file, &bytes).unwrap();
-    assert!(replay(&file).is_err());
+    assert_eq!(
+        replay(&file).unwrap(),
+        ReplayOutcome::Truncated { steps: 119 }
+    );
     // Seeded bit flips anywhere (header, scene text, commands, digests):
     // never a panic; mostly an error or a divergence.
     let mut x: u64 = 0x5EED;
@@ -210,7 +213,7 @@ fn record_then_replay_reproduces_every_digest() {
             Err(_) => errors += 1,
             Ok(ReplayOutcome::Diverged { .. }) => diverged += 1,
             // A flip that leaves the run unchanged (a log name, a scene comment) may replay.
-            Ok(ReplayOutcome::Ok { .. }) => {}
+            Ok(ReplayOutcome::Ok { .. } | ReplayOutcome::Truncated { .. }) => {}
         }
     }
     assert!(

@@ -31,7 +31,8 @@ Serve a scene over the simx remote API (V-REP's legacy remote API over TCP).
   --autostart               start the simulation without waiting for a client's start
   --record FILE             write every applied command and every step's digest
   --replay FILE             re-run a record headless and check every digest
-                            (exit 0 if all match, 1 at the first that differs)
+                            (exit 0 if all match, 1 at the first that differs;
+                            a record cut short by a kill replays up to the cut)
 
 It prints `listening on ADDR:PORT` once it accepts connections; Ctrl-C or
 SIGTERM stops it cleanly (a record is complete).
@@ -124,6 +125,13 @@ fn run() -> anyhow::Result<()> {
             ReplayOutcome::Ok { steps } => {
                 println!(
                     "replay ok: {steps} steps ({:.3} s)",
+                    started.elapsed().as_secs_f64()
+                );
+                return Ok(());
+            }
+            ReplayOutcome::Truncated { steps } => {
+                println!(
+                    "replay ok: {steps} steps, then the record ends in the middle of an entry (the recording server was killed?) ({:.3} s)",
                     started.elapsed().as_secs_f64()
                 );
                 return Ok(());
