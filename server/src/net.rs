@@ -252,13 +252,7 @@ impl FrameReader {
 
     /// True if a whole frame is already buffered.
     fn frame_buffered(&self) -> bool {
-        complete_frame_buffered(&self.buf)
-    }
-
-    /// The body length of the frame being read, once its header is here.
-    fn announced_len(&self) -> Option<usize> {
-        let header: [u8; 4] = self.buf.get(..4)?.try_into().ok()?;
-        frame_len(header).ok()
+        announced_len(&self.buf).is_some_and(|len| self.buf.len() >= 4 + len)
     }
 
     /// The next frame; `None` on a clean end of stream between frames.
@@ -296,7 +290,7 @@ impl FrameReader {
             if !self.buf.is_empty() && self.frame_deadline.is_none() {
                 self.frame_deadline = Some(std::time::Instant::now() + self.stall_timeout);
             }
-            if let Some(len) = self.announced_len() {
+            if let Some(len) = announced_len(&self.buf) {
                 if len > simx_protocol::BUFFER_KEEP && self.room.is_none() {
                     self.room = Some(self.frame_memory.take(len).await?);
                     self.frame_deadline = Some(std::time::Instant::now() + self.stall_timeout);
@@ -628,11 +622,11 @@ impl Drop for ActiveGuard {
     }
 }
 
-/// True if `buffered` starts with a whole frame (header and body).
-fn complete_frame_buffered(buffered: &[u8]) -> bool {
-    buffered.len() >= 4
-        && frame_len(buffered[..4].try_into().unwrap_or_default())
-            .is_ok_and(|len| buffered.len() >= 4 + len)
+/// The body length announced by the header at the start of `buffered`,
+/// once the header is there and within the limit.
+fn announced_len(buffered: &[u8]) -> Option<usize> {
+    let header: [u8; 4] = buffered.get(..4)?.try_into().ok()?;
+    frame_len(header).ok()
 }
 
 /// A server running on its own threads, bound to a loopback port.
