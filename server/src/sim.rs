@@ -256,16 +256,17 @@ impl Sim {
     }
 
     fn next_deadline(&self) -> Option<Instant> {
-        let mut deadline = self.recorder.as_ref().and_then(Recorder::flush_due);
-        if self.free_running() && self.config.pacing == Pacing::RealTime {
-            deadline =
-                Some(deadline.map_or(self.next_free_step, |d: Instant| d.min(self.next_free_step)));
-        }
-        if self.clients.values().any(|c| c.pending.is_some()) {
-            let stall = Instant::now() + Duration::from_millis(100).min(self.config.client_timeout);
-            deadline = Some(deadline.map_or(stall, |d: Instant| d.min(stall)));
-        }
-        deadline
+        let record_flush = self.recorder.as_ref().and_then(Recorder::flush_due);
+        let free_step = (self.free_running() && self.config.pacing == Pacing::RealTime)
+            .then_some(self.next_free_step);
+        let stall_check =
+            self.clients.values().any(|c| c.pending.is_some()).then(|| {
+                Instant::now() + Duration::from_millis(100).min(self.config.client_timeout)
+            });
+        [record_flush, free_step, stall_check]
+            .into_iter()
+            .flatten()
+            .min()
     }
 
     fn handle(&mut self, msg: SimMsg) {
