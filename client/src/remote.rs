@@ -737,12 +737,10 @@ impl Link {
             OpMode::Discontinue => WireMode::Discontinue,
         };
         let command = Command { call, mode: wire };
-        if command.encoded_len_bound() > MAX_BATCH_BYTES {
+        let bytes = command.encoded_len_bound();
+        if bytes > MAX_BATCH_BYTES {
             // It could never be sent: refuse it here rather than lose the connection over it.
-            tracing::warn!(
-                bytes = command.encoded_len_bound(),
-                "a call larger than a frame is refused"
-            );
+            tracing::warn!(bytes, "a call larger than a frame is refused");
             return (ReturnCode::LOCAL_ERROR, None);
         }
         self.outbox.push(command);
