@@ -169,20 +169,9 @@ fn large_frames_share_a_memory_budget_and_a_stalled_one_is_dropped() {
     }
 
     // A 10 MiB request does not fit beside it: it waits for the staller to go.
-    let addr = server.addr();
+    let mut s = raw_connect(&server, "big");
+    s.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
     let big = std::thread::spawn(move || {
-        let mut s = std::net::TcpStream::connect(addr).unwrap();
-        s.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
-        let hello = simx_protocol::ClientFrame::Hello {
-            protocol: simx_protocol::PROTOCOL_NAME.into(),
-            version: simx_protocol::PROTOCOL_VERSION,
-            client_name: "big".into(),
-        };
-        simx_protocol::write_frame(&mut s, &hello).unwrap();
-        assert!(matches!(
-            read_frame::<ServerFrame, _>(&mut s),
-            Ok(Some(ServerFrame::Welcome { .. }))
-        ));
         let set = Call::SetStringSignal {
             name: "big".into(),
             value: vec![1; 10 << 20],
