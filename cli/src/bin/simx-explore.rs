@@ -18,7 +18,8 @@ use simx_client::Simx;
 use simx_server::{EmbeddedServer, Pacing, ServerConfig};
 
 const USAGE: &str = "usage: simx-explore [--connect ADDR:PORT] [--scene NAME|FILE] [--robot NAME] [--robots N]
-                    [--seed N] [--out DIR] [--max-sim-time S] [--frontier thesis|grid] [--plots] [--json]";
+                    [--seed N] [--out DIR] [--max-sim-time S] [--frontier thesis|grid] [--plots] [--json]
+                    [--record FILE]";
 
 const HELP: &str = "
 Explore a scene as the 2018 thesis does (scan, frontier, PRM path, drive;
@@ -36,6 +37,8 @@ repeat), against an embedded server or a running simx-server.
   --frontier thesis|grid the thesis loop as written, or the fixed grid loop [thesis]
   --plots                also write one plot of map, roadmap and path per plan
   --json                 print the summary as one JSON line on stdout
+  --record FILE          the embedded server records the run (simx-server
+                         --replay FILE checks it); not with --connect
 
 Exit codes: 0 the exploration ended by its own rule, 3 --max-sim-time ran
 out, 2 any error (bad arguments, unknown robot, lost server).
@@ -52,6 +55,7 @@ struct Args {
     frontier: FrontierRule,
     plots: bool,
     json: bool,
+    record: Option<PathBuf>,
 }
 
 fn args() -> anyhow::Result<Args> {
@@ -66,6 +70,7 @@ fn args() -> anyhow::Result<Args> {
         frontier: FrontierRule::Thesis,
         plots: false,
         json: false,
+        record: None,
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
@@ -86,6 +91,7 @@ fn args() -> anyhow::Result<Args> {
             }
             "--plots" => a.plots = true,
             "--json" => a.json = true,
+            "--record" => a.record = Some(parse::<String>(&flag, it.next())?.into()),
             "-h" | "--help" => {
                 println!(
                     "{USAGE}\n{HELP}\nBuilt-in scenes: {}.",
@@ -98,6 +104,11 @@ fn args() -> anyhow::Result<Args> {
     }
     if !(a.max_sim_time.is_finite() && a.max_sim_time > 0.0) {
         bail!("--max-sim-time must be a positive number of seconds");
+    }
+    if a.record.is_some() && a.connect.is_some() {
+        bail!(
+            "--record goes with the embedded server: give it to simx-server instead of --connect"
+        );
     }
     if a.robots == 0 || a.robots > 64 {
         bail!("--robots must be from 1 to 64");
@@ -151,6 +162,7 @@ fn run() -> anyhow::Result<i32> {
             config.sim.client_timeout = Duration::from_secs(60);
             // All explorers start at step 0 together, whatever the thread timing.
             config.sim.sync_clients = robots.len();
+            config.sim.record = a.record.clone();
             let server = EmbeddedServer::start(config)?;
             let addr = server.addr().to_string();
             _server = server;
