@@ -53,8 +53,16 @@ pub enum SceneError {
         /// The limit, bytes.
         limit: u64,
     },
+    /// A `gen:` name whose family or seed is not one the generators know.
+    #[error("unknown generated scene {name:?}: the families are {known}")]
+    UnknownGenerated {
+        /// The name that was asked for.
+        name: String,
+        /// The families, as `gen:FAMILY:SEED`, comma separated.
+        known: String,
+    },
     /// No embedded scene has this name and no such file exists.
-    #[error("unknown scene {name:?}: not a file, and not one of the shipped scenes ({known})")]
+    #[error("unknown scene {name:?}: not a file, and not one of the shipped scenes ({known}), nor gen:FAMILY:SEED")]
     Unknown {
         /// The name that was asked for.
         name: String,

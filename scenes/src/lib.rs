@@ -51,6 +51,7 @@
 //! errors that name the file, line and column.
 
 pub mod error;
+pub mod generate;
 pub mod load;
 pub mod model;
 pub mod place;
@@ -95,8 +96,13 @@ pub fn builtin_names() -> String {
         .join(", ")
 }
 
-/// A shipped scene by name, or else a scene file by path.
+/// A shipped scene by name, a generated one (`gen:office:7`, see
+/// [`generate`]), or else a scene file by path.
 pub fn load(name_or_path: &str) -> Result<Scene, SceneError> {
+    if let Some(generated) = generate::parse_name(name_or_path) {
+        let (family, seed) = generated?;
+        return generate::generate(family, seed);
+    }
     if BUILTIN_SCENES.iter().any(|(n, _)| *n == name_or_path) {
         return builtin(name_or_path);
     }
