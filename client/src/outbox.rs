@@ -73,13 +73,13 @@ impl Outbox {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use simx_protocol::Call;
+    use simx_protocol::{Call, SignalKind, SignalValue};
 
     fn set(name: &str, value: i32) -> Command {
         Command {
-            call: Call::SetIntegerSignal {
+            call: Call::SetSignal {
                 name: name.into(),
-                value,
+                value: SignalValue::Integer(value),
             },
             mode: WireMode::Once,
         }
@@ -92,7 +92,10 @@ mod tests {
         o.push(set("b", 2));
         o.push(set("a", 3));
         let stream_a = Command {
-            call: Call::GetIntegerSignal { name: "a".into() },
+            call: Call::GetSignal {
+                kind: SignalKind::Integer,
+                name: "a".into(),
+            },
             mode: WireMode::Stream,
         };
         o.push(stream_a.clone());
@@ -134,9 +137,9 @@ mod tests {
     #[test]
     fn batches_also_close_at_their_size_bound() {
         let value = |name: &str, len: usize| Command {
-            call: Call::SetStringSignal {
+            call: Call::SetSignal {
                 name: name.into(),
-                value: vec![0; len],
+                value: SignalValue::String(vec![0; len]),
             },
             mode: WireMode::Once,
         };

@@ -32,8 +32,8 @@ use std::time::{Duration, Instant};
 
 use simx_protocol::{
     encode_frame, try_decode, Call, CallKey, CallResult, ClientFrame, Command, HokuyoScan, OpMode,
-    ReplyHeader, Request, ReturnCode, ServerFrame, Value, WireMode, MAX_COMMANDS_PER_REQUEST,
-    PROTOCOL_NAME, PROTOCOL_VERSION, REQUEST_OVERHEAD,
+    ReplyHeader, Request, ReturnCode, ServerFrame, SignalKind, SignalValue, Value, WireMode,
+    MAX_COMMANDS_PER_REQUEST, PROTOCOL_NAME, PROTOCOL_VERSION, REQUEST_OVERHEAD,
 };
 
 use crate::error::{ClientError, Result};
@@ -863,7 +863,13 @@ impl Simx {
 
     /// `simxGetIntegerSignal`.
     pub fn get_integer_signal(&mut self, name: &str, mode: OpMode) -> (ReturnCode, i32) {
-        match self.call(Call::GetIntegerSignal { name: name.into() }, mode) {
+        match self.call(
+            Call::GetSignal {
+                kind: SignalKind::Integer,
+                name: name.into(),
+            },
+            mode,
+        ) {
             (rc, Some(Value::Int(v))) => (rc, v),
             (rc, _) => (wrong_kind(rc, mode), 0),
         }
@@ -872,9 +878,9 @@ impl Simx {
     /// `simxSetIntegerSignal`.
     pub fn set_integer_signal(&mut self, name: &str, value: i32, mode: OpMode) -> ReturnCode {
         self.call(
-            Call::SetIntegerSignal {
+            Call::SetSignal {
                 name: name.into(),
-                value,
+                value: SignalValue::Integer(value),
             },
             mode,
         )
@@ -883,13 +889,25 @@ impl Simx {
 
     /// `simxClearIntegerSignal`.
     pub fn clear_integer_signal(&mut self, name: &str, mode: OpMode) -> ReturnCode {
-        self.call(Call::ClearIntegerSignal { name: name.into() }, mode)
-            .0
+        self.call(
+            Call::ClearSignal {
+                kind: SignalKind::Integer,
+                name: name.into(),
+            },
+            mode,
+        )
+        .0
     }
 
     /// `simxGetFloatSignal`.
     pub fn get_float_signal(&mut self, name: &str, mode: OpMode) -> (ReturnCode, f64) {
-        match self.call(Call::GetFloatSignal { name: name.into() }, mode) {
+        match self.call(
+            Call::GetSignal {
+                kind: SignalKind::Float,
+                name: name.into(),
+            },
+            mode,
+        ) {
             (rc, Some(Value::Float(v))) => (rc, v),
             (rc, _) => (wrong_kind(rc, mode), 0.0),
         }
@@ -898,9 +916,9 @@ impl Simx {
     /// `simxSetFloatSignal`.
     pub fn set_float_signal(&mut self, name: &str, value: f64, mode: OpMode) -> ReturnCode {
         self.call(
-            Call::SetFloatSignal {
+            Call::SetSignal {
                 name: name.into(),
-                value,
+                value: SignalValue::Float(value),
             },
             mode,
         )
@@ -909,13 +927,25 @@ impl Simx {
 
     /// `simxClearFloatSignal`.
     pub fn clear_float_signal(&mut self, name: &str, mode: OpMode) -> ReturnCode {
-        self.call(Call::ClearFloatSignal { name: name.into() }, mode)
-            .0
+        self.call(
+            Call::ClearSignal {
+                kind: SignalKind::Float,
+                name: name.into(),
+            },
+            mode,
+        )
+        .0
     }
 
     /// `simxGetStringSignal`.
     pub fn get_string_signal(&mut self, name: &str, mode: OpMode) -> (ReturnCode, Vec<u8>) {
-        match self.call(Call::GetStringSignal { name: name.into() }, mode) {
+        match self.call(
+            Call::GetSignal {
+                kind: SignalKind::String,
+                name: name.into(),
+            },
+            mode,
+        ) {
             (rc, Some(Value::Bytes(v))) => (rc, v),
             (rc, _) => (wrong_kind(rc, mode), Vec::new()),
         }
@@ -924,9 +954,9 @@ impl Simx {
     /// `simxSetStringSignal`.
     pub fn set_string_signal(&mut self, name: &str, value: &[u8], mode: OpMode) -> ReturnCode {
         self.call(
-            Call::SetStringSignal {
+            Call::SetSignal {
                 name: name.into(),
-                value: value.to_vec(),
+                value: SignalValue::String(value.to_vec()),
             },
             mode,
         )
@@ -935,8 +965,14 @@ impl Simx {
 
     /// `simxClearStringSignal`.
     pub fn clear_string_signal(&mut self, name: &str, mode: OpMode) -> ReturnCode {
-        self.call(Call::ClearStringSignal { name: name.into() }, mode)
-            .0
+        self.call(
+            Call::ClearSignal {
+                kind: SignalKind::String,
+                name: name.into(),
+            },
+            mode,
+        )
+        .0
     }
 
     /// `simxStartSimulation`.

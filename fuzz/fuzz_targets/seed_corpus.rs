@@ -5,7 +5,8 @@
 //! `cargo run --manifest-path fuzz/Cargo.toml --bin seed_corpus`.
 
 use simx_protocol::{
-    Call, CallResult, Command, Reply, ReplyHeader, Request, ServerFrame, Value, WireMode,
+    Call, CallResult, Command, Reply, ReplyHeader, Request, ServerFrame, SignalValue, Value,
+    WireMode,
 };
 
 fn once(call: Call) -> Command {
@@ -29,9 +30,9 @@ fn main() -> std::io::Result<()> {
     .collect();
     let drive = vec![
         once(Call::Synchronous { enable: true }),
-        once(Call::SetIntegerSignal {
+        once(Call::SetSignal {
             name: "handle_xy_sensor".into(),
-            value: 2,
+            value: SignalValue::Integer(2),
         }),
         once(Call::StartSimulation),
         once(Call::SetJointTargetVelocity {
@@ -113,9 +114,9 @@ fn record(path: &std::path::Path) -> std::io::Result<()> {
     let mut world = World::new(scene, 3);
     let mut rec = Recorder::create(path, &world).map_err(fail)?;
     let commands = [
-        WorldCommand::SetIntSignal {
+        WorldCommand::SetSignal {
             name: HOKUYO_SIGNAL.into(),
-            value: 2,
+            value: SignalValue::Integer(2),
         },
         WorldCommand::SetJointTargetVelocity {
             joint: world.handle_of("rollingJoint_fl").map_err(fail)?,

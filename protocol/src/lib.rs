@@ -15,6 +15,7 @@ pub mod codec;
 pub mod error;
 pub mod message;
 pub mod packed;
+pub mod signal;
 pub mod types;
 
 pub use codec::{
@@ -23,4 +24,5 @@ pub use codec::{
 };
 pub use error::ProtocolError;
 pub use message::*;
+pub use signal::{SignalKind, SignalValue};
 pub use types::{OpMode, ReturnCode};

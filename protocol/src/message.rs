@@ -2,10 +2,13 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::signal::{SignalKind, SignalValue};
+
 /// Protocol name sent in the handshake.
 pub const PROTOCOL_NAME: &str = "simx";
-/// Protocol version; a server refuses any other.
-pub const PROTOCOL_VERSION: u32 = 2;
+/// Protocol version; a server refuses any other (3: one get, set and clear
+/// call for the three kinds of signal).
+pub const PROTOCOL_VERSION: u32 = 3;
 
 /// Every frame a client sends.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -78,7 +81,7 @@ impl Command {
     /// string value plus 64 for the tags, numbers and lengths.
     pub fn encoded_len_bound(&self) -> usize {
         let value = match &self.call {
-            Call::SetStringSignal { value, .. } => value.len(),
+            Call::SetSignal { value, .. } => value.byte_len(),
             _ => 0,
         };
         64 + self.call.name().len() + value
@@ -152,55 +155,26 @@ pub enum Call {
         /// Either of the robot's two Hokuyo sensors, or the robot itself.
         sensor: i32,
     },
-    /// `simxGetIntegerSignal`.
-    GetIntegerSignal {
+    /// `simxGetIntegerSignal`, `simxGetFloatSignal` or `simxGetStringSignal`.
+    GetSignal {
+        /// Which of the three namespaces.
+        kind: SignalKind,
         /// Signal name.
         name: String,
     },
-    /// `simxSetIntegerSignal`.
-    SetIntegerSignal {
+    /// `simxSetIntegerSignal`, `simxSetFloatSignal` or `simxSetStringSignal`:
+    /// the value's kind is the namespace.
+    SetSignal {
         /// Signal name.
         name: String,
-        /// Value.
-        value: i32,
+        /// The value.
+        value: SignalValue,
     },
-    /// `simxClearIntegerSignal` (an empty name clears all).
-    ClearIntegerSignal {
-        /// Signal name.
-        name: String,
-    },
-    /// `simxGetFloatSignal`.
-    GetFloatSignal {
-        /// Signal name.
-        name: String,
-    },
-    /// `simxSetFloatSignal`.
-    SetFloatSignal {
-        /// Signal name.
-        name: String,
-        /// Value.
-        value: f64,
-    },
-    /// `simxClearFloatSignal` (an empty name clears all).
-    ClearFloatSignal {
-        /// Signal name.
-        name: String,
-    },
-    /// `simxGetStringSignal`.
-    GetStringSignal {
-        /// Signal name.
-        name: String,
-    },
-    /// `simxSetStringSignal`.
-    SetStringSignal {
-        /// Signal name.
-        name: String,
-        /// Raw value.
-        #[serde(with = "crate::packed::bytes")]
-        value: Vec<u8>,
-    },
-    /// `simxClearStringSignal` (an empty name clears all).
-    ClearStringSignal {
+    /// `simxClearIntegerSignal`, `simxClearFloatSignal` or
+    /// `simxClearStringSignal` (an empty name clears every signal of the kind).
+    ClearSignal {
+        /// Which of the three namespaces.
+        kind: SignalKind,
         /// Signal name.
         name: String,
     },
@@ -269,15 +243,11 @@ impl Call {
             Call::GetJointPosition { joint } => (5, *joint, 0),
             Call::ReadVisionSensor { sensor } => (6, *sensor, 0),
             Call::ReadHokuyo { sensor } => (7, *sensor, 0),
-            Call::GetIntegerSignal { .. } => (8, 0, 0),
-            Call::SetIntegerSignal { .. } => (9, 0, 0),
-            Call::ClearIntegerSignal { .. } => (10, 0, 0),
-            Call::GetFloatSignal { .. } => (11, 0, 0),
-            Call::SetFloatSignal { .. } => (12, 0, 0),
-            Call::ClearFloatSignal { .. } => (13, 0, 0),
-            Call::GetStringSignal { .. } => (14, 0, 0),
-            Call::SetStringSignal { .. } => (15, 0, 0),
-            Call::ClearStringSignal { .. } => (16, 0, 0),
+            // The kind is part of the key, as each kind has its own V-REP
+            // command id (11 to 16 were the per-kind ids of version 2).
+            Call::GetSignal { kind, .. } => (8, *kind as i32, 0),
+            Call::SetSignal { value, .. } => (9, value.kind() as i32, 0),
+            Call::ClearSignal { kind, .. } => (10, *kind as i32, 0),
             Call::StartSimulation => (17, 0, 0),
             Call::PauseSimulation => (18, 0, 0),
             Call::StopSimulation => (19, 0, 0),
@@ -301,15 +271,9 @@ impl Call {
     pub fn name(&self) -> &str {
         match self {
             Call::GetObjectHandle { name }
-            | Call::GetIntegerSignal { name }
-            | Call::SetIntegerSignal { name, .. }
-            | Call::ClearIntegerSignal { name }
-            | Call::GetFloatSignal { name }
-            | Call::SetFloatSignal { name, .. }
-            | Call::ClearFloatSignal { name }
-            | Call::GetStringSignal { name }
-            | Call::SetStringSignal { name, .. }
-            | Call::ClearStringSignal { name } => name,
+            | Call::GetSignal { name, .. }
+            | Call::SetSignal { name, .. }
+            | Call::ClearSignal { name, .. } => name,
             _ => "",
         }
     }
@@ -323,9 +287,7 @@ impl Call {
                 | Call::GetJointPosition { .. }
                 | Call::ReadVisionSensor { .. }
                 | Call::ReadHokuyo { .. }
-                | Call::GetIntegerSignal { .. }
-                | Call::GetFloatSignal { .. }
-                | Call::GetStringSignal { .. }
+                | Call::GetSignal { .. }
                 | Call::GetDigest
                 | Call::GetCollisionCount { .. }
         )

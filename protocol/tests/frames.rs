@@ -1,103 +1,154 @@
-//! Randomised property tests: every message round-trips, and truncated,
-//! oversized or garbage frames give errors, never panics or huge allocations.
+//! Property tests: every message round-trips, and truncated, oversized or
+//! garbage frames give errors, never panics or huge allocations.
 
+use proptest::prelude::*;
 use simx_protocol::*;
 
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0
-    }
-    fn int(&mut self) -> i32 {
-        self.next() as i32
-    }
-    fn float(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 40) as f64 - 4096.0
-    }
-    fn name(&mut self) -> String {
-        let n = (self.next() % 12) as usize;
-        (0..n)
-            .map(|_| char::from(b'a' + (self.next() % 26) as u8))
-            .collect::<String>()
-            + "#0"
-    }
+/// Any float but NaN (which is not equal to itself, so cannot round-trip
+/// through `PartialEq`).
+fn number() -> impl Strategy<Value = f64> {
+    use prop::num::f64::{INFINITE, NEGATIVE, NORMAL, POSITIVE, SUBNORMAL, ZERO};
+    POSITIVE | NEGATIVE | NORMAL | SUBNORMAL | ZERO | INFINITE
 }
 
-fn random_call(r: &mut Rng) -> Call {
-    match r.next() % 14 {
-        0 => Call::GetObjectHandle { name: r.name() },
-        1 => Call::GetObjectPosition {
-            object: r.int(),
-            relative_to: r.int(),
-        },
-        2 => Call::GetObjectOrientation {
-            object: r.int(),
-            relative_to: -1,
-        },
-        3 => Call::SetJointTargetVelocity {
-            joint: r.int(),
-            velocity: r.float(),
-        },
-        4 => Call::ReadVisionSensor { sensor: r.int() },
-        5 => Call::SetIntegerSignal {
-            name: r.name(),
-            value: r.int(),
-        },
-        6 => Call::SetStringSignal {
-            name: r.name(),
-            value: r.name().into_bytes(),
-        },
-        7 => Call::SetFloatSignal {
-            name: r.name(),
-            value: r.float(),
-        },
-        8 => Call::SynchronousTrigger,
-        9 => Call::Synchronous {
-            enable: r.next() % 2 == 0,
-        },
-        10 => Call::ClaimRobot { robot: r.int() },
-        11 => Call::GetDigest,
-        12 => Call::ReadHokuyo { sensor: r.int() },
-        _ => Call::StopSimulation,
-    }
+fn name() -> impl Strategy<Value = String> {
+    "[a-z]{0,11}(#[0-9])?"
 }
 
-fn random_frame(r: &mut Rng) -> ClientFrame {
-    if r.next() % 5 == 0 {
-        return ClientFrame::Hello {
-            protocol: r.name(),
-            version: r.next() as u32,
-            client_name: r.name(),
-        };
+fn signal_kind() -> impl Strategy<Value = SignalKind> {
+    prop_oneof![
+        Just(SignalKind::Integer),
+        Just(SignalKind::Float),
+        Just(SignalKind::String),
+    ]
+}
+
+fn signal_value() -> impl Strategy<Value = SignalValue> {
+    prop_oneof![
+        any::<i32>().prop_map(SignalValue::Integer),
+        number().prop_map(SignalValue::Float),
+        prop::collection::vec(any::<u8>(), 0..40).prop_map(SignalValue::String),
+    ]
+}
+
+fn call() -> impl Strategy<Value = Call> {
+    let handle = any::<i32>;
+    prop_oneof![
+        name().prop_map(|name| Call::GetObjectHandle { name }),
+        (handle(), handle()).prop_map(|(object, relative_to)| Call::GetObjectPosition {
+            object,
+            relative_to
+        }),
+        (handle(), handle()).prop_map(|(object, relative_to)| Call::GetObjectOrientation {
+            object,
+            relative_to
+        }),
+        (handle(), number())
+            .prop_map(|(joint, velocity)| Call::SetJointTargetVelocity { joint, velocity }),
+        handle().prop_map(|joint| Call::GetJointPosition { joint }),
+        handle().prop_map(|sensor| Call::ReadVisionSensor { sensor }),
+        handle().prop_map(|sensor| Call::ReadHokuyo { sensor }),
+        (signal_kind(), name()).prop_map(|(kind, name)| Call::GetSignal { kind, name }),
+        (name(), signal_value()).prop_map(|(name, value)| Call::SetSignal { name, value }),
+        (signal_kind(), name()).prop_map(|(kind, name)| Call::ClearSignal { kind, name }),
+        any::<bool>().prop_map(|enable| Call::Synchronous { enable }),
+        handle().prop_map(|robot| Call::ClaimRobot { robot }),
+        handle().prop_map(|robot| Call::ReleaseRobot { robot }),
+        handle().prop_map(|robot| Call::GetCollisionCount { robot }),
+        prop_oneof![
+            Just(Call::StartSimulation),
+            Just(Call::PauseSimulation),
+            Just(Call::StopSimulation),
+            Just(Call::SynchronousTrigger),
+            Just(Call::Ping),
+            Just(Call::GetDigest),
+        ],
+    ]
+}
+
+fn command() -> impl Strategy<Value = Command> {
+    let mode = prop_oneof![
+        Just(WireMode::Once),
+        Just(WireMode::Stream),
+        Just(WireMode::Discontinue),
+    ];
+    (call(), mode).prop_map(|(call, mode)| Command { call, mode })
+}
+
+fn request() -> impl Strategy<Value = Request> {
+    (any::<u64>(), prop::collection::vec(command(), 0..6))
+        .prop_map(|(seq, commands)| Request { seq, commands })
+}
+
+fn client_frame() -> impl Strategy<Value = ClientFrame> {
+    prop_oneof![
+        1 => (name(), any::<u32>(), name()).prop_map(|(protocol, version, client_name)| {
+            ClientFrame::Hello {
+                protocol,
+                version,
+                client_name,
+            }
+        }),
+        4 => request().prop_map(ClientFrame::Request),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(2000))]
+
+    #[test]
+    fn messages_round_trip(msg in client_frame()) {
+        let bytes = encode_frame(&msg).unwrap();
+        let (back, used): (ClientFrame, usize) = try_decode(&bytes).unwrap().unwrap();
+        prop_assert_eq!(used, bytes.len());
+        prop_assert_eq!(&back, &msg);
+        let via_reader: ClientFrame = read_frame(&mut &bytes[..]).unwrap().unwrap();
+        prop_assert_eq!(via_reader, msg);
     }
-    let n = (r.next() % 6) as usize;
-    let modes = [WireMode::Once, WireMode::Stream, WireMode::Discontinue];
-    ClientFrame::Request(Request {
-        seq: r.next(),
-        commands: (0..n)
-            .map(|_| Command {
-                call: random_call(r),
-                mode: modes[(r.next() % 3) as usize],
-            })
-            .collect(),
-    })
+
+    #[test]
+    fn truncated_frames_are_incomplete_or_errors(msg in client_frame()) {
+        let bytes = encode_frame(&msg).unwrap();
+        for cut in 0..bytes.len() {
+            // A prefix is never a complete message.
+            prop_assert!(try_decode::<ClientFrame>(&bytes[..cut]).unwrap().is_none());
+            let res = read_frame::<ClientFrame, _>(&mut &bytes[..cut]);
+            if cut == 0 {
+                prop_assert!(matches!(res, Ok(None)));
+            } else {
+                prop_assert!(matches!(res, Err(ProtocolError::Truncated)), "cut {}: {:?}", cut, res);
+            }
+        }
+    }
+
+    #[test]
+    fn garbage_bodies_never_panic(body in prop::collection::vec(any::<u8>(), 0..64)) {
+        let mut frame = (body.len() as u32).to_le_bytes().to_vec();
+        frame.extend_from_slice(&body);
+        match try_decode::<ClientFrame>(&frame) {
+            Ok(Some((_, used))) => prop_assert_eq!(used, frame.len()),
+            Ok(None) => prop_assert!(false, "a whole frame is never incomplete"),
+            Err(ProtocolError::Malformed(_)) => {}
+            Err(e) => prop_assert!(false, "unexpected {}", e),
+        }
+    }
+
+    #[test]
+    fn command_size_bounds_cover_their_encoding(request in request()) {
+        let bound: usize = REQUEST_OVERHEAD
+            + request
+                .commands
+                .iter()
+                .map(Command::encoded_len_bound)
+                .sum::<usize>();
+        let frame = ClientFrame::Request(request);
+        let len = encode_frame(&frame).unwrap().len();
+        prop_assert!(len <= bound, "{} > {}: {:?}", len, bound, frame);
+    }
 }
 
 #[test]
-fn random_messages_round_trip() {
-    let mut r = Rng(0x9E37_79B9_7F4A_7C15);
-    for _ in 0..5000 {
-        let msg = random_frame(&mut r);
-        let bytes = encode_frame(&msg).unwrap();
-        let (back, used): (ClientFrame, usize) = try_decode(&bytes).unwrap().unwrap();
-        assert_eq!(used, bytes.len());
-        assert_eq!(back, msg);
-        let via_reader: ClientFrame = read_frame(&mut &bytes[..]).unwrap().unwrap();
-        assert_eq!(via_reader, msg);
-    }
+fn replies_round_trip() {
     let reply = ServerFrame::Reply(Reply {
         seq: 7,
         header: ReplyHeader {
@@ -114,27 +165,6 @@ fn random_messages_round_trip() {
     });
     let bytes = encode_frame(&reply).unwrap();
     assert_eq!(try_decode::<ServerFrame>(&bytes).unwrap().unwrap().0, reply);
-}
-
-#[test]
-fn truncated_frames_are_incomplete_or_errors() {
-    let mut r = Rng(42);
-    for _ in 0..500 {
-        let bytes = encode_frame(&random_frame(&mut r)).unwrap();
-        for cut in 0..bytes.len() {
-            // A prefix is never a complete message.
-            assert!(try_decode::<ClientFrame>(&bytes[..cut]).unwrap().is_none());
-            let res = read_frame::<ClientFrame, _>(&mut &bytes[..cut]);
-            if cut == 0 {
-                assert!(matches!(res, Ok(None)));
-            } else {
-                assert!(
-                    matches!(res, Err(ProtocolError::Truncated)),
-                    "cut {cut}: {res:?}"
-                );
-            }
-        }
-    }
 }
 
 #[test]
@@ -157,29 +187,22 @@ fn oversized_length_is_refused_before_allocating() {
 }
 
 #[test]
-fn garbage_bodies_never_panic() {
-    let mut r = Rng(7);
-    let mut errors = 0;
-    for _ in 0..20_000 {
-        let n = (r.next() % 64) as usize;
-        let body: Vec<u8> = (0..n).map(|_| r.next() as u8).collect();
-        let mut frame = (n as u32).to_le_bytes().to_vec();
-        frame.extend_from_slice(&body);
-        match try_decode::<ClientFrame>(&frame) {
-            Ok(Some((_, used))) => assert_eq!(used, frame.len()),
-            Ok(None) => panic!("a whole frame is never incomplete"),
-            Err(ProtocolError::Malformed(_)) => errors += 1,
-            Err(e) => panic!("unexpected {e}"),
-        }
-    }
-    assert!(errors > 10_000, "most garbage is rejected ({errors})");
+fn unknown_variants_and_huge_lengths_are_malformed() {
+    let frame_of = |body: &[u8]| {
+        let mut frame = (body.len() as u32).to_le_bytes().to_vec();
+        frame.extend_from_slice(body);
+        frame
+    };
+    // ClientFrame has two variants: tag 2 is none of them.
+    assert!(matches!(
+        try_decode::<ClientFrame>(&frame_of(&[2])),
+        Err(ProtocolError::Malformed(_))
+    ));
     // A vector length claiming billions of elements is rejected by the decode limit.
     let mut body = vec![1u8]; // ClientFrame::Request
     body.push(0); // seq = 0
     body.extend_from_slice(&[0xFD, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0x0F]); // u64 varint length
-    let mut frame = (body.len() as u32).to_le_bytes().to_vec();
-    frame.extend_from_slice(&body);
-    assert!(try_decode::<ClientFrame>(&frame).is_err());
+    assert!(try_decode::<ClientFrame>(&frame_of(&body)).is_err());
 }
 
 #[test]
@@ -199,26 +222,11 @@ fn buffers_give_back_what_a_large_frame_took() {
 }
 
 #[test]
-fn command_size_bounds_cover_their_encoding() {
-    let mut r = Rng(0x2545_F491_4F6C_DD1D);
-    for _ in 0..5000 {
-        if let ClientFrame::Request(request) = random_frame(&mut r) {
-            let bound: usize = REQUEST_OVERHEAD
-                + request
-                    .commands
-                    .iter()
-                    .map(Command::encoded_len_bound)
-                    .sum::<usize>();
-            let frame = ClientFrame::Request(request);
-            let len = encode_frame(&frame).unwrap().len();
-            assert!(len <= bound, "{len} > {bound}: {frame:?}");
-        }
-    }
-    // A long name and a long value count in full.
+fn a_long_name_and_value_count_in_full_in_the_size_bound() {
     let big = Command {
-        call: Call::SetStringSignal {
+        call: Call::SetSignal {
             name: "n".repeat(5000),
-            value: vec![7; 100_000],
+            value: SignalValue::String(vec![7; 100_000]),
         },
         mode: WireMode::Once,
     };

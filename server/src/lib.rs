@@ -3,8 +3,10 @@
 //! Layers, from the bottom:
 //! - [`world`]: the pure simulation (no tokio, no protocol types);
 //! - [`record`]: world commands, recording and replay;
-//! - [`sim`]: the thread that owns the world, paces it and runs the lockstep barrier;
-//! - [`net`]: the tokio TCP server, one task per connection.
+//! - [`sim`]: the task that owns the world, paces it, runs the lockstep
+//!   barrier and the calls, and that every listener talks to;
+//! - [`net`]: the listeners, one per wire protocol, over a shared
+//!   connection core (limits, time-outs, shutdown).
 
 pub mod error;
 pub mod net;

@@ -11,7 +11,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
-use simx_protocol::{read_frame, write_frame};
+use simx_protocol::{read_frame, write_frame, SignalKind, SignalValue};
 
 use crate::error::{Error, Result};
 use crate::world::World;
@@ -26,40 +26,17 @@ pub enum WorldCommand {
         /// Velocity, rad/s.
         velocity: f64,
     },
-    /// Set an integer signal.
-    SetIntSignal {
+    /// Set a signal (the value's kind is its namespace).
+    SetSignal {
         /// Name.
         name: String,
         /// Value.
-        value: i32,
+        value: SignalValue,
     },
-    /// Clear integer signals (empty name: all).
-    ClearIntSignal {
-        /// Name.
-        name: String,
-    },
-    /// Set a float signal.
-    SetFloatSignal {
-        /// Name.
-        name: String,
-        /// Value.
-        value: f64,
-    },
-    /// Clear float signals (empty name: all).
-    ClearFloatSignal {
-        /// Name.
-        name: String,
-    },
-    /// Set a string signal.
-    SetStringSignal {
-        /// Name.
-        name: String,
-        /// Value.
-        #[serde(with = "simx_protocol::packed::bytes")]
-        value: Vec<u8>,
-    },
-    /// Clear string signals (empty name: all).
-    ClearStringSignal {
+    /// Clear signals of one kind (empty name: all of that kind).
+    ClearSignal {
+        /// Which kind.
+        kind: SignalKind,
         /// Name.
         name: String,
     },
@@ -75,12 +52,16 @@ impl WorldCommand {
             WorldCommand::SetJointTargetVelocity { joint, velocity } => {
                 world.set_joint_target_velocity(*joint, *velocity)?
             }
-            WorldCommand::SetIntSignal { name, value } => s.set_int(name, *value),
-            WorldCommand::ClearIntSignal { name } => s.clear_ints(name),
-            WorldCommand::SetFloatSignal { name, value } => s.set_float(name, *value),
-            WorldCommand::ClearFloatSignal { name } => s.clear_floats(name),
-            WorldCommand::SetStringSignal { name, value } => s.set_string(name, value.clone()),
-            WorldCommand::ClearStringSignal { name } => s.clear_strings(name),
+            WorldCommand::SetSignal { name, value } => match value {
+                SignalValue::Integer(v) => s.set_int(name, *v),
+                SignalValue::Float(v) => s.set_float(name, *v),
+                SignalValue::String(v) => s.set_string(name, v.clone()),
+            },
+            WorldCommand::ClearSignal { kind, name } => match kind {
+                SignalKind::Integer => s.clear_ints(name),
+                SignalKind::Float => s.clear_floats(name),
+                SignalKind::String => s.clear_strings(name),
+            },
             WorldCommand::Reset => *world = World::new(world.scene().clone(), world.seed()),
         }
         Ok(())
@@ -121,10 +102,12 @@ pub enum RecordEntry {
     },
 }
 
-/// Bumped whenever the simulation's arithmetic changes, so that an older
-/// record is refused by name instead of "diverging" at its first step
-/// (2: transcendental functions from libm).
-const RECORD_VERSION: u32 = 2;
+/// Bumped whenever the simulation's arithmetic or the record's encoding
+/// changes, so that an older record is refused by name instead of
+/// "diverging" at its first step or failing to decode (2: transcendental
+/// functions from libm; 3: one set and one clear command for the three
+/// kinds of signal).
+const RECORD_VERSION: u32 = 3;
 
 /// How long written entries may wait in the buffer before they go to the
 /// file: what a server killed hard (SIGKILL) can lose of its record.

@@ -6,7 +6,9 @@ use std::io::Read;
 use std::time::{Duration, Instant};
 
 use simx_client::{OpMode, ReturnCode};
-use simx_protocol::{read_frame, Call, CallResult, ProtocolError, ServerFrame, WireMode};
+use simx_protocol::{
+    read_frame, Call, CallResult, ProtocolError, ServerFrame, SignalKind, SignalValue, WireMode,
+};
 use simx_tests::{connect, raw_connect, read_results, send_request, spawn_with};
 
 /// Read frames until the server closes the connection; the frames read.
@@ -97,9 +99,9 @@ fn a_client_that_stops_reading_is_dropped_and_its_claim_released() {
     let mut stuck = raw_connect(&server, "stuck");
     let claim_and_fill = vec![
         Call::ClaimRobot { robot },
-        Call::SetStringSignal {
+        Call::SetSignal {
             name: "big".into(),
-            value: vec![3; 1 << 20],
+            value: SignalValue::String(vec![3; 1 << 20]),
         },
     ];
     send_request(&mut stuck, 1, claim_and_fill, WireMode::Once);
@@ -117,7 +119,10 @@ fn a_client_that_stops_reading_is_dropped_and_its_claim_released() {
     // 64 MiB of replies asked for, far more than the sockets buffer, and none read.
     const ASKED: usize = 64;
     for seq in 0..ASKED as u64 {
-        let get = Call::GetStringSignal { name: "big".into() };
+        let get = Call::GetSignal {
+            kind: SignalKind::String,
+            name: "big".into(),
+        };
         send_request(&mut stuck, 10 + seq, vec![get], WireMode::Once);
     }
 
@@ -172,9 +177,9 @@ fn large_frames_share_a_memory_budget_and_a_stalled_one_is_dropped() {
     let mut s = raw_connect(&server, "big");
     s.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
     let big = std::thread::spawn(move || {
-        let set = Call::SetStringSignal {
+        let set = Call::SetSignal {
             name: "big".into(),
-            value: vec![1; 10 << 20],
+            value: SignalValue::String(vec![1; 10 << 20]),
         };
         let asked = Instant::now();
         send_request(&mut s, 1, vec![set], WireMode::Once);

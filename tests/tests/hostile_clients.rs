@@ -10,8 +10,8 @@ use rand_chacha::rand_core::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use simx_client::{OpMode, ReturnCode};
 use simx_protocol::{
-    encode_frame, read_frame, Call, CallResult, ClientFrame, Command, Request, ServerFrame, Value,
-    WireMode,
+    encode_frame, read_frame, Call, CallResult, ClientFrame, Command, Request, ServerFrame,
+    SignalKind, SignalValue, Value, WireMode,
 };
 use simx_tests::{connect, raw_connect, read_results, send_request, spawn_server};
 
@@ -79,20 +79,26 @@ fn hostile_call(r: &mut ChaCha8Rng) -> Call {
         5 => Call::ReadVisionSensor { sensor: handle(r) },
         6 => Call::ReadHokuyo { sensor: handle(r) },
         // Not the Hokuyo's switch (its name is not among these): that one is the lockstep client's.
-        7 => Call::SetIntegerSignal {
+        7 => Call::SetSignal {
             name: name(r),
-            value: r.next_u64() as i32,
+            value: SignalValue::Integer(r.next_u64() as i32),
         },
-        8 => Call::SetFloatSignal {
+        8 => Call::SetSignal {
             name: name(r),
-            value: value(r),
+            value: SignalValue::Float(value(r)),
         },
-        9 => Call::SetStringSignal {
+        9 => Call::SetSignal {
             name: name(r),
-            value: vec![0xAB; if r.next_u64() % 8 == 0 { 1 << 20 } else { 3 }],
+            value: SignalValue::String(vec![0xAB; if r.next_u64() % 8 == 0 { 1 << 20 } else { 3 }]),
         },
-        10 => Call::GetStringSignal { name: name(r) },
-        11 => Call::ClearIntegerSignal { name: name(r) },
+        10 => Call::GetSignal {
+            kind: SignalKind::String,
+            name: name(r),
+        },
+        11 => Call::ClearSignal {
+            kind: SignalKind::Integer,
+            name: name(r),
+        },
         12 => Call::ClaimRobot { robot: handle(r) },
         13 => Call::ReleaseRobot { robot: handle(r) },
         14 => Call::GetCollisionCount { robot: handle(r) },
@@ -238,15 +244,18 @@ fn memory_floods_are_refused_with_reasons() {
     let mut bystander = connect(&server, "bystander");
     let mut s = raw_connect(&server, "flood");
     let big = vec![7u8; 10 << 20];
-    let set = |name: &str, value: &Vec<u8>| Call::SetStringSignal {
+    let set = |name: &str, value: &Vec<u8>| Call::SetSignal {
         name: name.into(),
-        value: value.clone(),
+        value: SignalValue::String(value.clone()),
     };
     let r = ask(&mut s, 1, vec![set("big", &big)], WireMode::Once);
     assert!(matches!(r[0], CallResult::Ok(_)), "{r:?}");
 
     // Forty copies of a 10 MiB value in one reply: the first fits, the rest are refused.
-    let get = Call::GetStringSignal { name: "big".into() };
+    let get = Call::GetSignal {
+        kind: SignalKind::String,
+        name: "big".into(),
+    };
     let r = ask(&mut s, 2, vec![get; 40], WireMode::Once);
     assert_eq!(r.len(), 40);
     assert!(matches!(&r[0], CallResult::Ok(Value::Bytes(b)) if b.len() == 10 << 20));
@@ -277,7 +286,8 @@ fn memory_floods_are_refused_with_reasons() {
 
     // At most 1024 streams per client.
     let streams: Vec<Call> = (0..1100)
-        .map(|k| Call::GetIntegerSignal {
+        .map(|k| Call::GetSignal {
+            kind: SignalKind::Integer,
             name: format!("n{k}"),
         })
         .collect();
@@ -301,9 +311,9 @@ fn oversized_requests_and_names_are_refused_and_every_reply_fits_a_frame() {
 
     // One call more than a request may hold: refused before any of it runs.
     let mut s = raw_connect(&server, "long request");
-    let mut calls = vec![Call::SetIntegerSignal {
+    let mut calls = vec![Call::SetSignal {
         name: "ran".into(),
-        value: 1,
+        value: SignalValue::Integer(1),
     }];
     calls.extend(std::iter::repeat_n(Call::Ping, MAX_COMMANDS_PER_REQUEST));
     send_request(&mut s, 1, calls, WireMode::Once);
@@ -321,7 +331,10 @@ fn oversized_requests_and_names_are_refused_and_every_reply_fits_a_frame() {
 
     // Names: up to MAX_NAME_LEN bytes.
     let mut s = raw_connect(&server, "names");
-    let set = |name: String| Call::SetIntegerSignal { name, value: 7 };
+    let set = |name: String| Call::SetSignal {
+        name,
+        value: SignalValue::Integer(7),
+    };
     let r = ask(
         &mut s,
         1,
@@ -343,9 +356,9 @@ fn oversized_requests_and_names_are_refused_and_every_reply_fits_a_frame() {
     let r = ask(
         &mut s,
         2,
-        vec![Call::SetStringSignal {
+        vec![Call::SetSignal {
             name: "fill".into(),
-            value: vec![5u8; FILL],
+            value: SignalValue::String(vec![5u8; FILL]),
         }],
         WireMode::Once,
     );
@@ -357,13 +370,15 @@ fn oversized_requests_and_names_are_refused_and_every_reply_fits_a_frame() {
     };
     let mut full: Vec<Command> = (0..1024)
         .map(|k| Command {
-            call: Call::GetIntegerSignal {
+            call: Call::GetSignal {
+                kind: SignalKind::Integer,
                 name: format!("{k:04}{}", "m".repeat(MAX_NAME_LEN - 4)),
             },
             mode: WireMode::Stream,
         })
         .collect();
-    full.push(once(Call::GetStringSignal {
+    full.push(once(Call::GetSignal {
+        kind: SignalKind::String,
         name: "fill".into(),
     }));
     full.resize_with(MAX_COMMANDS_PER_REQUEST, || once(Call::Ping));

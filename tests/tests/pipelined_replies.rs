@@ -4,7 +4,9 @@
 
 use std::io::Write;
 
-use simx_protocol::{encode_frame, Call, ClientFrame, Command, Request, WireMode};
+use simx_protocol::{
+    encode_frame, Call, ClientFrame, Command, Request, SignalKind, SignalValue, WireMode,
+};
 use simx_tests::{raw_connect, read_results, send_request, spawn_server};
 
 /// Resident memory of this process (which runs the server too), KiB.
@@ -26,9 +28,9 @@ fn pipelined_requests_for_large_values_do_not_pile_up_replies() {
     let mut s = raw_connect(&server, "pipeliner");
     s.set_read_timeout(Some(std::time::Duration::from_secs(60)))
         .unwrap();
-    let set = Call::SetStringSignal {
+    let set = Call::SetSignal {
         name: "big".into(),
-        value: vec![1; VALUE],
+        value: SignalValue::String(vec![1; VALUE]),
     };
     send_request(&mut s, 1, vec![set], WireMode::Once);
     read_results(&mut s, 1);
@@ -37,7 +39,10 @@ fn pipelined_requests_for_large_values_do_not_pile_up_replies() {
     let mut bytes = Vec::new();
     for seq in 2..2 + REQUESTS {
         let get = Command {
-            call: Call::GetStringSignal { name: "big".into() },
+            call: Call::GetSignal {
+                kind: SignalKind::String,
+                name: "big".into(),
+            },
             mode: WireMode::Once,
         };
         let frame = ClientFrame::Request(Request {

@@ -660,7 +660,10 @@ fn raw_request(
 /// The largest requests of several kinds, each answered while another
 /// client pings the server: what one client can make the others wait.
 fn requests_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
-    use simx_protocol::{Call, Command, WireMode, MAX_COMMANDS_PER_REQUEST as MAX, MAX_NAME_LEN};
+    use simx_protocol::{
+        Call, Command, SignalKind, SignalValue, WireMode, MAX_COMMANDS_PER_REQUEST as MAX,
+        MAX_NAME_LEN,
+    };
     use std::sync::atomic::{AtomicBool, Ordering};
     let server = sync_server(Arc::new(simx_scenes::load(&a.scene)?), |_| {})?;
     let addr = server.addr().to_string();
@@ -673,9 +676,9 @@ fn requests_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
     }
     // One step with the lasers on, so that scans exist to read.
     let start = [
-        Call::SetIntegerSignal {
+        Call::SetSignal {
             name: HOKUYO_SIGNAL.into(),
-            value: 2,
+            value: SignalValue::Integer(2),
         },
         Call::Synchronous { enable: true },
         Call::StartSimulation,
@@ -719,16 +722,19 @@ fn requests_bench(a: &Args) -> anyhow::Result<serde_json::Value> {
         (
             "set_integer_signal, 1 KiB names",
             Box::new(move |k| {
-                once(Call::SetIntegerSignal {
+                once(Call::SetSignal {
                     name: long(k),
-                    value: k as i32,
+                    value: SignalValue::Integer(k as i32),
                 })
             }),
         ),
         (
             "streaming get_integer_signal, 1 KiB names",
             Box::new(move |k| Command {
-                call: Call::GetIntegerSignal { name: long(k) },
+                call: Call::GetSignal {
+                    kind: SignalKind::Integer,
+                    name: long(k),
+                },
                 mode: WireMode::Stream,
             }),
         ),

@@ -4,12 +4,20 @@
 //! exactly one fixed time step through the stages wheels → twist → collision
 //! → integrate → time → sensors. The same scene, seed and inputs give
 //! bit-identical states, which [`World::digest`] makes checkable.
+//!
+//! This file holds the state and the step; beside it, [`collision`] (is a
+//! footprint free), [`scanning`] (the Hokuyo's beams and points) and
+//! [`digest`] (the state in one word) each add their part of `World`'s
+//! methods.
 
+mod collision;
+mod digest;
 pub mod frames;
 pub mod grid;
 pub mod objects;
 pub mod raycast;
 pub mod reference;
+mod scanning;
 pub mod signals;
 pub mod youbot;
 
@@ -18,17 +26,15 @@ pub use signals::Signals;
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
-use parry2d_f64::na::{Isometry2, Translation2, UnitComplex, Vector2};
-use parry2d_f64::shape::{Ball, Cuboid, SharedShape};
-use rand_chacha::rand_core::{RngCore, SeedableRng};
+use rand_chacha::rand_core::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use simx_scenes::{Pose2, RobotModel, Scene, Shape, Vec2};
 
 use crate::error::{Error, Result};
 use frames::{planar_frame, Frame};
 use grid::{Dedup, SpatialGrid};
-use objects::{object_table, Object, ObjectKind, PartRole, ARM_REST, CENTER_HEIGHT, HOKUYO_ORIGIN};
-use raycast::{rect_corners, BeamFan, CastScratch, Primitive, RayCaster};
+use objects::{object_table, Object, ObjectKind, PartRole, ARM_REST, CENTER_HEIGHT};
+use raycast::{BeamFan, CastScratch, Primitive, RayCaster};
 use youbot::{approach, twist_from_wheels, BodyTwist, WheelSpeeds, MAX_WHEEL_ACCELERATION};
 
 /// The integer signal that switches the Hokuyo: 0 off, 1 one scan, 2 continuous.
@@ -297,41 +303,6 @@ impl World {
         }
     }
 
-    /// Points of one sensor's half of the latest scan of `robot`, in that
-    /// sensor's frame: `(x, y, z, distance)` per sample, as the fastHokuyo
-    /// filter gives them (youbot-hokuyo.md §5.3). A miss lies on the range circle.
-    pub fn sensor_points(&self, robot: usize, sensor: usize) -> Result<Vec<[f64; 4]>> {
-        let scan = self.robots[robot]
-            .scan
-            .as_ref()
-            .ok_or_else(|| Error::NoSensorData(self.scene.robots[robot].name.clone()))?;
-        let m = self.fan.per_sensor();
-        Ok((sensor * m..(sensor + 1) * m)
-            .map(|i| {
-                let d = scan.ranges[i];
-                let (s, c) = self.fan.delta_sin_cos(i);
-                [d * s, 0.0, d * c, d]
-            })
-            .collect())
-    }
-
-    /// Beam end points of the latest scan of `robot` in the world frame (x, y), metres.
-    pub fn scan_points_world(&self, robot: usize) -> Option<Vec<Vec2>> {
-        let scan = self.robots[robot].scan.as_ref()?;
-        let (s, c) = libm::sincos(scan.yaw);
-        Some(
-            scan.ranges
-                .iter()
-                .enumerate()
-                .map(|(i, d)| {
-                    let dir = self.fan.direction(i);
-                    let w = [c * dir[0] - s * dir[1], s * dir[0] + c * dir[1]];
-                    [scan.origin[0] + d * w[0], scan.origin[1] + d * w[1]]
-                })
-                .collect(),
-        )
-    }
-
     /// Advance exactly one time step.
     pub fn step(&mut self) {
         let dt = self.scene.time_step;
@@ -393,208 +364,6 @@ impl World {
         }
         r.in_contact = blocked;
     }
-
-    /// True if robot `i` at `pose` overlaps no obstacle, no other robot, and stays in bounds.
-    pub fn footprint_free(&mut self, i: usize, pose: Pose2) -> bool {
-        let model = self.robots[i].model;
-        let half = model.footprint_half_extents();
-        let cuboid = Cuboid::new(Vector2::new(half[0], half[1]));
-        let iso = isometry(pose.x, pose.y, pose.yaw);
-        let corners = rect_corners([pose.x, pose.y], half, pose.yaw);
-        let b = self.scene.bounds;
-        if corners.iter().any(|c| !b.contains(*c)) {
-            return false;
-        }
-        let lo = [
-            corners.iter().map(|c| c[0]).fold(f64::INFINITY, f64::min),
-            corners.iter().map(|c| c[1]).fold(f64::INFINITY, f64::min),
-        ];
-        let hi = [
-            corners
-                .iter()
-                .map(|c| c[0])
-                .fold(f64::NEG_INFINITY, f64::max),
-            corners
-                .iter()
-                .map(|c| c[1])
-                .fold(f64::NEG_INFINITY, f64::max),
-        ];
-        self.scratch.dedup.begin(self.statics.len());
-        self.scratch.near.clear();
-        let (dedup, near) = (&mut self.scratch.dedup, &mut self.scratch.near);
-        self.static_grid.query(lo, hi, |k| {
-            if dedup.first(k) {
-                near.push(k);
-            }
-        });
-        for &k in &self.scratch.near {
-            if overlaps(&iso, &cuboid, &self.statics[k as usize]) {
-                return false;
-            }
-        }
-        for (j, other) in self.robots.iter().enumerate() {
-            if j == i {
-                continue;
-            }
-            let dx = other.pose.x - pose.x;
-            let dy = other.pose.y - pose.y;
-            let reach = model.footprint_radius() + other.model.footprint_radius();
-            if dx * dx + dy * dy > reach * reach {
-                continue;
-            }
-            if overlaps(&iso, &cuboid, &other.model.footprint_at(other.pose)) {
-                return false;
-            }
-        }
-        true
-    }
-
-    /// Take a scan for robot `i` now (also called by [`World::step`] when the Hokuyo is on).
-    pub fn scan_robot(&mut self, i: usize) {
-        let pose = self.robots[i].pose;
-        let (s, c) = libm::sincos(pose.yaw);
-        let o = [
-            pose.x + c * HOKUYO_ORIGIN[0] - s * HOKUYO_ORIGIN[1],
-            pose.y + s * HOKUYO_ORIGIN[0] + c * HOKUYO_ORIGIN[1],
-        ];
-        let range = self.fan.range;
-        self.scratch.dynamic.clear();
-        for (j, other) in self.robots.iter().enumerate() {
-            if j == i {
-                continue;
-            }
-            let dx = other.pose.x - o[0];
-            let dy = other.pose.y - o[1];
-            let reach = range + other.model.footprint_radius();
-            if dx * dx + dy * dy <= reach * reach {
-                Primitive::push_shape(
-                    &other.model.footprint_at(other.pose),
-                    &mut self.scratch.dynamic,
-                );
-            }
-        }
-        let mut ranges = self.robots[i]
-            .scan
-            .take()
-            .map(|s| s.ranges)
-            .unwrap_or_default();
-        ranges.resize(self.fan.len(), range);
-        self.caster.cast_fan(
-            &self.fan,
-            o,
-            pose.yaw,
-            &self.scratch.dynamic,
-            &mut self.scratch.cast,
-            &mut ranges,
-        );
-        if self.scene.laser.noise {
-            for d in ranges.iter_mut() {
-                if *d < range {
-                    // URG-04LX accuracy: ±30 mm up to 1 m, ±3 % of the distance beyond.
-                    let bound = if *d <= 1.0 { 0.03 } else { 0.03 * *d };
-                    let u = unit_f64(&mut self.rng) * 2.0 - 1.0;
-                    *d = (*d + bound * u).clamp(0.0, range * (1.0 - 1e-9));
-                }
-            }
-        }
-        self.robots[i].scan = Some(Scan {
-            step: self.steps,
-            origin: o,
-            yaw: pose.yaw,
-            ranges,
-        });
-    }
-
-    /// A 64-bit FNV-1a-style hash of a canonical serialisation of the whole dynamic
-    /// state: step count, RNG position, every robot, every signal, every scan.
-    pub fn digest(&self) -> u64 {
-        let mut h = Fnv::new();
-        h.u64(self.steps);
-        h.u64(self.seed);
-        h.u128(self.rng.get_word_pos());
-        h.u64(self.robots.len() as u64);
-        for r in &self.robots {
-            for v in [r.pose.x, r.pose.y, r.pose.yaw] {
-                h.f64(v);
-            }
-            for v in r
-                .wheel_targets
-                .iter()
-                .chain(&r.wheel_speeds)
-                .chain(&r.wheel_angles)
-                .chain(&r.arm_targets)
-            {
-                h.f64(*v);
-            }
-            for v in [r.twist.vx, r.twist.vy, r.twist.omega] {
-                h.f64(v);
-            }
-            h.u64(r.collisions);
-            h.u64(r.in_contact as u64);
-            match &r.scan {
-                None => h.u64(0),
-                Some(s) => {
-                    h.u64(1);
-                    h.u64(s.step);
-                    h.f64(s.origin[0]);
-                    h.f64(s.origin[1]);
-                    h.f64(s.yaw);
-                    for d in &s.ranges {
-                        h.f64(*d);
-                    }
-                }
-            }
-        }
-        h.u64(self.signals.ints().len() as u64);
-        for (k, v) in self.signals.ints() {
-            h.bytes(k.as_bytes());
-            h.u64(*v as i64 as u64);
-        }
-        h.u64(self.signals.floats().len() as u64);
-        for (k, v) in self.signals.floats() {
-            h.bytes(k.as_bytes());
-            h.f64(*v);
-        }
-        h.u64(self.signals.strings().len() as u64);
-        for (k, v) in self.signals.strings() {
-            h.bytes(k.as_bytes());
-            h.bytes(v);
-        }
-        h.finish()
-    }
-}
-
-fn overlaps(iso: &Isometry2<f64>, cuboid: &Cuboid, shape: &Shape) -> bool {
-    let (other_iso, other) = to_parry(shape);
-    parry2d_f64::query::intersection_test(iso, cuboid, &other_iso, other.as_ref()).unwrap_or(true)
-}
-
-/// The planar pose at (`x`, `y`) metres with heading `yaw` radians, built
-/// from libm's sine and cosine (`Isometry2::new` uses the platform's).
-fn isometry(x: f64, y: f64, yaw: f64) -> Isometry2<f64> {
-    let (s, c) = libm::sincos(yaw);
-    Isometry2::from_parts(
-        Translation2::new(x, y),
-        UnitComplex::from_cos_sin_unchecked(c, s),
-    )
-}
-
-/// A scene shape as a parry shape and its pose.
-fn to_parry(shape: &Shape) -> (Isometry2<f64>, SharedShape) {
-    match *shape {
-        Shape::Rect {
-            center,
-            half_extents,
-            yaw,
-        } => (
-            isometry(center[0], center[1], yaw),
-            SharedShape::new(Cuboid::new(Vector2::new(half_extents[0], half_extents[1]))),
-        ),
-        Shape::Circle { center, radius } => (
-            isometry(center[0], center[1], 0.0),
-            SharedShape::new(Ball::new(radius)),
-        ),
-    }
 }
 
 /// Pose after moving with a constant body twist for `dt` seconds (midpoint rule).
@@ -620,44 +389,6 @@ pub fn wrap_yaw(a: f64) -> f64 {
 
 fn wrap_joint(a: f64) -> f64 {
     wrap_yaw(a)
-}
-
-/// A uniform number in [0, 1) from the top 53 bits of one RNG word.
-fn unit_f64(rng: &mut ChaCha8Rng) -> f64 {
-    (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-}
-
-/// A 64-bit FNV-1a-style hash over bytes and 64-bit words.
-struct Fnv(u64);
-
-impl Fnv {
-    fn new() -> Fnv {
-        Fnv(0xcbf2_9ce4_8422_2325)
-    }
-    fn bytes(&mut self, b: &[u8]) {
-        self.u64(b.len() as u64);
-        for x in b {
-            self.0 ^= *x as u64;
-            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
-        }
-    }
-    /// Whole 64-bit words are mixed in one multiply each (FNV-1a over words):
-    /// eight times cheaper than bytes, and still order-sensitive.
-    fn u64(&mut self, v: u64) {
-        self.0 ^= v;
-        self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
-        self.0 ^= self.0 >> 29;
-    }
-    fn u128(&mut self, v: u128) {
-        self.u64(v as u64);
-        self.u64((v >> 64) as u64);
-    }
-    fn f64(&mut self, v: f64) {
-        self.u64(v.to_bits());
-    }
-    fn finish(&self) -> u64 {
-        self.0
-    }
 }
 
 #[cfg(test)]

@@ -11,8 +11,8 @@ use parry2d_f64::query::{Ray, RayCast};
 use parry2d_f64::shape::Compound;
 use simx_scenes::{Shape, Vec2};
 
+use super::collision::to_parry;
 use super::raycast::BeamFan;
-use super::to_parry;
 
 /// Static shapes in one parry `Compound`, cast one ray at a time.
 pub struct ParryCaster {

@@ -2,6 +2,7 @@ use std::sync::Arc;
 
 use simx_scenes::{builtin, parse_scene, Scene};
 
+use super::objects::HOKUYO_ORIGIN;
 use super::*;
 
 fn scene(name: &str) -> Arc<Scene> {

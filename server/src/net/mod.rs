@@ -1,0 +1,90 @@
+//! The network side: one listener per wire protocol over a shared
+//! connection core.
+//!
+//! | file | what it holds |
+//! |---|---|
+//! | `core.rs` | the connection core: admission, handshake time-out, frame limits, shutdown, and how a protocol plugs in |
+//! | `reader.rs` | [`Framing`](reader::Framing) and the frame reader (limits, frame memory, deadlines, polling) |
+//! | `writer.rs` | the frame writer (stall time-out) |
+//! | `frame_memory.rs` | the memory large incoming frames share |
+//! | `native.rs` | the native simx protocol (`simx_protocol`'s frames) |
+//! | `embedded.rs` | [`EmbeddedServer`]: a server on its own thread, for tests and `simx-explore` |
+
+mod core;
+mod embedded;
+mod frame_memory;
+mod native;
+mod reader;
+mod writer;
+
+use std::future::Future;
+use std::sync::Arc;
+use std::time::Duration;
+
+use tokio::net::TcpListener;
+
+use crate::error::Result;
+use crate::sim::{Pacing, SimConfig, SyncRule};
+pub use core::STRANGER_FRAME_LIMIT;
+pub use embedded::EmbeddedServer;
+
+/// Server settings beyond the simulation's.
+#[derive(Debug, Clone)]
+pub struct ServerConfig {
+    /// The simulation's settings.
+    pub sim: SimConfig,
+    /// Most connections served at once; more are refused with a clear reason.
+    pub max_clients: usize,
+    /// Time a new connection has to send its handshake.
+    pub handshake_timeout: Duration,
+    /// Longest a connection waits for the client to take any byte of its
+    /// replies, and longest a frame may take to arrive whole once its first
+    /// byte has; a client that stops reading, or stops halfway through a
+    /// frame, is dropped.
+    pub stall_timeout: Duration,
+    /// Most bytes of large incoming frames (over 64 KiB) held at once across
+    /// all connections. A connection whose large frame does not fit waits
+    /// for room before reading it; small frames never wait.
+    pub frame_memory: usize,
+}
+
+impl ServerConfig {
+    /// Defaults for a scene: real-time pacing, barrier lockstep, 10 s client
+    /// time-out, 1024 clients, 10 s for a handshake and for a stalled frame,
+    /// 1 GiB for large frames being read.
+    pub fn new(scene: Arc<simx_scenes::Scene>) -> ServerConfig {
+        ServerConfig {
+            sim: SimConfig {
+                seed: scene.seed,
+                scene,
+                pacing: Pacing::RealTime,
+                sync_rule: SyncRule::All,
+                client_timeout: Duration::from_secs(10),
+                autostart: false,
+                sync_clients: 0,
+                record: None,
+            },
+            max_clients: 1024,
+            handshake_timeout: Duration::from_secs(10),
+            stall_timeout: Duration::from_secs(10),
+            frame_memory: 1 << 30,
+        }
+    }
+}
+
+/// Serve simx clients (the native protocol) on `listener` until `shutdown`
+/// completes.
+///
+/// Errors on one connection end that connection only. On shutdown the
+/// listener stops, every pending call is answered with a shutdown frame,
+/// connections that have not finished their handshake are closed at once,
+/// and the function returns once every other connection task has finished.
+pub async fn run(
+    listener: TcpListener,
+    config: ServerConfig,
+    shutdown: impl Future<Output = ()>,
+) -> Result<()> {
+    let mut server = core::Server::start(config);
+    server.listen(listener, native::Native);
+    server.serve_until(shutdown).await
+}

@@ -1,0 +1,40 @@
+//! The fastHokuyo's answer to `simxReadVisionSensor`: what the TRS
+//! toolbox's `youbot_hokuyo.m` (ULgRobotics/trs, `matlab/youbot_hokuyo.m`)
+//! reads from each of the two vision sensors.
+//!
+//! A V-REP vision sensor returns its detection state and auxiliary packets
+//! (`simxReadVisionSensor`, CoppeliaRobotics/remoteApi `extApi.c`): first
+//! the 15 default values (minima, maxima and means of intensity, red,
+//! green, blue and depth: V-REP's vision-sensor filter documentation),
+//! then one packet per filter that adds one. The fastHokuyo's filter ("coordinates from
+//! image", CoppeliaRobotics/simVision `simVision.cpp`) adds the point
+//! packet: width and height of the point grid, then `(x, y, z, distance)`
+//! per point in the sensor's frame. `youbot_hokuyo.m` takes a point as an
+//! obstacle when its distance is under 4.9999 m of the 5 m range.
+
+use simx_protocol::Value;
+
+/// The two packets of one sensor from its `points` (sensor frame, metres)
+/// and the laser's `range` (metres): 15 values, then 2 + 4 per point.
+pub(super) fn vision_packets(points: &[[f64; 4]], range: f64) -> Value {
+    let depths: Vec<f64> = points.iter().map(|p| p[2] / range).collect();
+    let min = depths.iter().copied().fold(f64::INFINITY, f64::min);
+    let max = depths.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let mean = depths.iter().sum::<f64>() / depths.len().max(1) as f64;
+    // Depth is the last of each five (intensity, red, green, blue, depth).
+    let mut first = vec![0f32; 15];
+    first[4] = min as f32;
+    first[9] = max as f32;
+    first[14] = mean as f32;
+    let mut second = Vec::with_capacity(2 + 4 * points.len());
+    second.push(points.len() as f32);
+    second.push(1.0);
+    for p in points {
+        second.extend(p.iter().map(|v| *v as f32));
+    }
+    let detection = points.iter().any(|p| p[3] < range * 0.99998);
+    Value::Vision {
+        detection,
+        packets: vec![first, second],
+    }
+}

@@ -1,0 +1,112 @@
+//! Scanning: the Hokuyo's 684 beams cast from a robot's pose, the URG-04LX
+//! noise on them, and the scan's points in the sensors' and the world's frames.
+
+use rand_chacha::rand_core::RngCore;
+use rand_chacha::ChaCha8Rng;
+use simx_scenes::Vec2;
+
+use super::objects::HOKUYO_ORIGIN;
+use super::raycast::Primitive;
+use super::{Scan, World};
+use crate::error::{Error, Result};
+
+impl World {
+    /// Take a scan for robot `i` now (also called by [`World::step`] when the Hokuyo is on).
+    pub fn scan_robot(&mut self, i: usize) {
+        let pose = self.robots[i].pose;
+        let (s, c) = libm::sincos(pose.yaw);
+        let o = [
+            pose.x + c * HOKUYO_ORIGIN[0] - s * HOKUYO_ORIGIN[1],
+            pose.y + s * HOKUYO_ORIGIN[0] + c * HOKUYO_ORIGIN[1],
+        ];
+        let range = self.fan.range;
+        self.scratch.dynamic.clear();
+        for (j, other) in self.robots.iter().enumerate() {
+            if j == i {
+                continue;
+            }
+            let dx = other.pose.x - o[0];
+            let dy = other.pose.y - o[1];
+            let reach = range + other.model.footprint_radius();
+            if dx * dx + dy * dy <= reach * reach {
+                Primitive::push_shape(
+                    &other.model.footprint_at(other.pose),
+                    &mut self.scratch.dynamic,
+                );
+            }
+        }
+        let mut ranges = self.robots[i]
+            .scan
+            .take()
+            .map(|s| s.ranges)
+            .unwrap_or_default();
+        ranges.resize(self.fan.len(), range);
+        self.caster.cast_fan(
+            &self.fan,
+            o,
+            pose.yaw,
+            &self.scratch.dynamic,
+            &mut self.scratch.cast,
+            &mut ranges,
+        );
+        if self.scene.laser.noise {
+            for d in ranges.iter_mut() {
+                if *d < range {
+                    // URG-04LX accuracy: ±30 mm up to 1 m, ±3 % of the distance beyond.
+                    let bound = if *d <= 1.0 { 0.03 } else { 0.03 * *d };
+                    let u = unit_f64(&mut self.rng) * 2.0 - 1.0;
+                    *d = (*d + bound * u).clamp(0.0, range * (1.0 - 1e-9));
+                }
+            }
+        }
+        self.robots[i].scan = Some(Scan {
+            step: self.steps,
+            origin: o,
+            yaw: pose.yaw,
+            ranges,
+        });
+    }
+
+    /// Points of one sensor's half of the latest scan of `robot`, in that
+    /// sensor's frame: `(x, y, z, distance)` per sample, as the TRS scene's
+    /// fastHokuyo gives them (its vision sensors' "coordinates from image"
+    /// filter, CoppeliaRobotics/simVision `simVision.cpp`,
+    /// `coordinatesFromWorkImg`: x along the sensor's +x, z along its view
+    /// axis, y = 0 in the scan plane). A miss lies on the range circle.
+    pub fn sensor_points(&self, robot: usize, sensor: usize) -> Result<Vec<[f64; 4]>> {
+        let scan = self.robots[robot]
+            .scan
+            .as_ref()
+            .ok_or_else(|| Error::NoSensorData(self.scene.robots[robot].name.clone()))?;
+        let m = self.fan.per_sensor();
+        Ok((sensor * m..(sensor + 1) * m)
+            .map(|i| {
+                let d = scan.ranges[i];
+                let (s, c) = self.fan.delta_sin_cos(i);
+                [d * s, 0.0, d * c, d]
+            })
+            .collect())
+    }
+
+    /// Beam end points of the latest scan of `robot` in the world frame (x, y), metres.
+    pub fn scan_points_world(&self, robot: usize) -> Option<Vec<Vec2>> {
+        let scan = self.robots[robot].scan.as_ref()?;
+        let (s, c) = libm::sincos(scan.yaw);
+        Some(
+            scan.ranges
+                .iter()
+                .enumerate()
+                .map(|(i, d)| {
+                    let dir = self.fan.direction(i);
+                    let w = [c * dir[0] - s * dir[1], s * dir[0] + c * dir[1]];
+                    [scan.origin[0] + d * w[0], scan.origin[1] + d * w[1]]
+                })
+                .collect(),
+        )
+    }
+}
+
+/// A uniform number in [0, 1) from the top 53 bits of one RNG word.
+fn unit_f64(rng: &mut ChaCha8Rng) -> f64 {
+    (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
