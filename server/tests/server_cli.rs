@@ -15,35 +15,29 @@ fn server() -> Command {
 }
 
 #[test]
-fn help_and_bad_arguments() {
+fn help_names_the_built_in_scenes() {
     let out = server().arg("--help").output().unwrap();
     assert_eq!(out.status.code(), Some(0));
     let help = String::from_utf8_lossy(&out.stdout);
-    for flag in [
-        "--scene",
-        "--port",
-        "--bind",
-        "--mode",
-        "--sync",
-        "--sync-clients",
-        "--seed",
-        "--client-timeout",
-        "--autostart",
-        "--record",
-        "--replay",
-    ] {
-        assert!(
-            help.contains(&format!("\n  {flag} ")),
-            "{flag} is not described:\n{help}"
-        );
-    }
+    let scenes = simx_scenes::builtin_names();
+    assert!(
+        help.contains(&format!("Built-in scenes: {scenes}.")),
+        "{help}"
+    );
+}
 
+#[test]
+fn bad_arguments_are_one_line_and_exit_code_2() {
     for (args, expect) in [
         (&["--mode", "warp"][..], "warp"),
+        (&["--sync", "some"][..], "some"),
         (&["--port", "70000"][..], "--port"),
+        (&["--sync-clients", "2000"][..], "--sync-clients"),
+        (&["--no-such-flag"][..], "--no-such-flag"),
         (&["--scene", "no_such_scene"][..], "no_such_scene"),
         (&["--scene", "/dev/zero"][..], "larger than"),
         (&["--client-timeout", "NaN"][..], "--client-timeout"),
+        (&["--client-timeout", "0"][..], "--client-timeout"),
         (
             &["--replay", "/nonexistent/record"][..],
             "/nonexistent/record",

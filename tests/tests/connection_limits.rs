@@ -216,3 +216,92 @@ fn large_frames_share_a_memory_budget_and_a_stalled_one_is_dropped() {
         other => panic!("expected one Fatal frame, got {other:?}"),
     }
 }
+
+/// Connections that announce a 16 MiB frame before saying Hello (only the
+/// four bytes `00 00 00 01`) would each hold 16 MiB of the shared frame
+/// memory until their handshake time-out; 64 of them would hold it all.
+/// A stranger's frames are capped instead, and a real client's large
+/// request beside a hundred of them is answered at once.
+#[test]
+fn strangers_cannot_reserve_the_memory_of_large_requests() {
+    use std::io::Write;
+    const STRANGERS: usize = 100;
+    let server = spawn_with("empty_room", |_| {});
+    let mut bystander = connect(&server, "bystander");
+    let strangers: Vec<std::net::TcpStream> = (0..STRANGERS)
+        .map(|_| {
+            let mut s = std::net::TcpStream::connect(server.addr()).unwrap();
+            s.write_all(&[0, 0, 0, 1]).unwrap();
+            s
+        })
+        .collect();
+    // Round trips on another connection give the server's thread the turns
+    // in which it reads the strangers' bytes.
+    for _ in 0..200 {
+        assert_eq!(bystander.get_ping_time().0, ReturnCode::OK);
+    }
+
+    // 80 calls with names of 1000 bytes: a frame over 64 KiB, which needs room.
+    let mut s = raw_connect(&server, "large request");
+    let calls: Vec<Call> = (0..80)
+        .map(|k| Call::GetObjectHandle {
+            name: format!("{k:04}{}", "x".repeat(996)),
+        })
+        .collect();
+    let asked = Instant::now();
+    send_request(&mut s, 1, calls, WireMode::Once);
+    let results = read_results(&mut s, 1);
+    let waited = asked.elapsed();
+    assert_eq!(results.len(), 80);
+    assert!(
+        waited < Duration::from_secs(2),
+        "the large request waited {waited:?} beside the strangers"
+    );
+
+    for mut stranger in strangers {
+        stranger
+            .set_read_timeout(Some(Duration::from_secs(10)))
+            .unwrap();
+        match frames_until_closed(&mut stranger).as_slice() {
+            [ServerFrame::Fatal { reason }] => {
+                assert!(reason.contains("before the handshake"), "{reason}")
+            }
+            other => panic!("expected one Fatal frame, got {other:?}"),
+        }
+    }
+}
+
+/// A connection that never said Hello, holding a half-sent frame, does
+/// not hold up the server's shutdown.
+#[test]
+fn shutdown_does_not_wait_for_a_stranger() {
+    use std::io::Write;
+    let server = spawn_with("empty_room", |c| {
+        c.handshake_timeout = Duration::from_secs(60);
+        c.stall_timeout = Duration::from_secs(60);
+    });
+    let mut bystander = connect(&server, "bystander");
+    let mut stranger = std::net::TcpStream::connect(server.addr()).unwrap();
+    // A frame of 1000 bytes announced, 10 of them sent.
+    let mut half = 1000u32.to_le_bytes().to_vec();
+    half.extend_from_slice(&[0; 10]);
+    stranger.write_all(&half).unwrap();
+    for _ in 0..200 {
+        assert_eq!(bystander.get_ping_time().0, ReturnCode::OK);
+    }
+
+    let asked = Instant::now();
+    server.stop().unwrap();
+    let took = asked.elapsed();
+    assert!(
+        took < Duration::from_secs(2),
+        "shutdown waited {took:?} for the stranger"
+    );
+    stranger
+        .set_read_timeout(Some(Duration::from_secs(10)))
+        .unwrap();
+    assert!(
+        frames_until_closed(&mut stranger).is_empty(),
+        "a stranger is closed without a word"
+    );
+}

@@ -1,169 +1,163 @@
-//! `simx-server`: serve a scene over the simx remote API.
+//! `simx-server`: serve a scene to simx clients.
 
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Duration;
 
-use anyhow::{bail, Context};
+use anyhow::Context;
+use clap::{CommandFactory, FromArgMatches, Parser, ValueEnum};
+use simx_server::net::DEFAULT_MAX_CLIENTS;
 use simx_server::record::{replay, ReplayOutcome};
 use simx_server::{Pacing, ServerConfig, SyncRule};
 
-const USAGE: &str =
-    "usage: simx-server [--scene NAME|FILE] [--port P] [--bind ADDR] [--mode realtime|fast|sync]
-                   [--sync all|any] [--sync-clients N] [--seed N] [--client-timeout SECONDS]
-                   [--autostart] [--record FILE]
-       simx-server --replay FILE";
+/// The command line.
+#[derive(Debug, Parser)]
+#[command(name = "simx-server", about = ABOUT, after_help = AFTER_HELP)]
+struct Args {
+    /// Built-in scene or TOML scene file.
+    #[arg(long, value_name = "NAME|FILE", default_value = simx_scenes::DEFAULT_SCENE)]
+    scene: String,
+    /// TCP port, 0 for any free one.
+    #[arg(long, value_name = "P", default_value_t = 19997)]
+    port: u16,
+    /// Address to listen on.
+    #[arg(long, value_name = "ADDR", default_value = "127.0.0.1")]
+    bind: String,
+    /// Pacing while no client is synchronous.
+    #[arg(long, value_enum, default_value_t = Mode::Realtime)]
+    mode: Mode,
+    /// With synchronous clients, when a step runs.
+    #[arg(long, value_enum, default_value_t = Sync::All)]
+    sync: Sync,
+    /// Hold the first step until N clients are synchronous.
+    #[arg(long, value_name = "N", default_value_t = 0,
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(0..=DEFAULT_MAX_CLIENTS as u64))]
+    sync_clients: usize,
+    /// Seed of the world's noise [default: the scene's].
+    #[arg(long, value_name = "N")]
+    seed: Option<u64>,
+    /// Drop a synchronous client that keeps the others waiting this long.
+    #[arg(long, value_name = "SECONDS", default_value_t = 10.0, value_parser = seconds)]
+    client_timeout: f64,
+    /// Start the simulation without waiting for a client's start.
+    #[arg(long)]
+    autostart: bool,
+    /// Write every applied command and every step's digest to FILE.
+    #[arg(long, value_name = "FILE")]
+    record: Option<PathBuf>,
+    /// Re-run a record headless and check every digest (exit 0 if all
+    /// match, 1 at the first that differs; a record cut short by a kill
+    /// replays up to the cut).
+    #[arg(long, value_name = "FILE")]
+    replay: Option<PathBuf>,
+}
 
-const HELP: &str = "
-Serve a scene over the simx remote API (V-REP's legacy remote API over TCP).
+const ABOUT: &str = "\
+Serve a scene to simx clients over TCP: the simx wire protocol (length-prefixed
+bincode frames) with calls named after V-REP's legacy remote API
+(simxGetObjectPosition, simxReadVisionSensor, ...), as the simx client library
+sends them. It does not speak V-REP's own wire format.";
 
-  --scene NAME|FILE         built-in scene or TOML scene file [thesis_room]
-  --port P                  TCP port, 0 for any free one [19997]
-  --bind ADDR               address to listen on [127.0.0.1]
-  --mode realtime|fast|sync pacing while no client is synchronous: wall-clock
-                            time, as fast as possible, or only on triggers [realtime]
-  --sync all|any            with synchronous clients, step when all of them have
-                            triggered (a barrier) or when any has (V-REP's rule) [all]
-  --sync-clients N          hold the first step until N clients are synchronous [0]
-  --seed N                  seed of the world's noise [the scene's]
-  --client-timeout SECONDS  drop a synchronous client that keeps the others
-                            waiting this long [10]
-  --autostart               start the simulation without waiting for a client's start
-  --record FILE             write every applied command and every step's digest
-  --replay FILE             re-run a record headless and check every digest
-                            (exit 0 if all match, 1 at the first that differs;
-                            a record cut short by a kill replays up to the cut)
-
+const AFTER_HELP: &str = "\
 It prints `listening on ADDR:PORT` once it accepts connections; Ctrl-C or
 SIGTERM stops it cleanly (a record is complete).
-Errors are one line on stderr and exit code 2.
-";
+Errors are one line on stderr and exit code 2.";
+
+/// `--mode`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Mode {
+    /// One step per time step of wall-clock time.
+    Realtime,
+    /// Steps back to back, as fast as possible.
+    Fast,
+    /// A step only on a trigger.
+    Sync,
+}
+
+/// `--sync`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Sync {
+    /// When every synchronous client has triggered (a barrier).
+    All,
+    /// When any has (V-REP's rule).
+    Any,
+}
+
+/// A positive number of seconds below 10⁶.
+fn seconds(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(s) if s.is_finite() && s > 0.0 && s < 1e6 => Ok(s),
+        _ => Err("a positive number of seconds (below 1000000)".into()),
+    }
+}
 
 fn main() {
-    if let Err(e) = run() {
+    let args = parse_args();
+    if let Err(e) = run(args) {
         // One clear line, whatever RUST_BACKTRACE says.
         eprintln!("simx-server: {e:#}");
         std::process::exit(2);
     }
 }
 
-fn run() -> anyhow::Result<()> {
+/// The command line, or an exit: 0 after `--help`, 2 with one line on
+/// stderr for anything clap refuses.
+fn parse_args() -> Args {
+    let command = Args::command().after_help(format!(
+        "{AFTER_HELP}\nBuilt-in scenes: {}.",
+        simx_scenes::builtin_names()
+    ));
+    let parsed = command
+        .try_get_matches()
+        .and_then(|m| Args::from_arg_matches(&m));
+    match parsed {
+        Ok(args) => args,
+        Err(e) if !e.use_stderr() => e.exit(),
+        Err(e) => {
+            // clap's first paragraph says what is wrong; the usage after it is what --help is for.
+            let text = e.render().to_string();
+            let first: Vec<&str> = text
+                .lines()
+                .take_while(|l| !l.trim().is_empty())
+                .map(str::trim)
+                .collect();
+            let line = first.join(" ");
+            eprintln!("simx-server: {}", line.trim_start_matches("error: "));
+            std::process::exit(2);
+        }
+    }
+}
+
+fn run(args: Args) -> anyhow::Result<()> {
     tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()),
         )
         .with_writer(std::io::stderr)
         .init();
-    let mut scene = simx_scenes::DEFAULT_SCENE.to_string();
-    let mut port = 19997u16;
-    let mut bind = "127.0.0.1".to_string();
-    let mut pacing = Pacing::RealTime;
-    let mut sync_rule = SyncRule::All;
-    let mut seed: Option<u64> = None;
-    let mut timeout = 10.0f64;
-    let mut autostart = false;
-    let mut sync_clients = 0usize;
-    let mut record: Option<PathBuf> = None;
-    let mut replay_file: Option<PathBuf> = None;
-    let mut args = std::env::args().skip(1);
-    while let Some(a) = args.next() {
-        let mut value = || {
-            args.next()
-                .with_context(|| format!("{a} needs a value\n{USAGE}"))
-        };
-        match a.as_str() {
-            "--scene" => scene = value()?,
-            "--port" => {
-                port = value()?
-                    .parse()
-                    .context("--port takes a number from 0 to 65535")?
-            }
-            "--bind" => bind = value()?,
-            "--mode" => {
-                pacing = match value()?.as_str() {
-                    "realtime" => Pacing::RealTime,
-                    "fast" => Pacing::Fast,
-                    "sync" => Pacing::Sync,
-                    m => bail!("unknown --mode {m:?}: realtime, fast or sync"),
-                }
-            }
-            "--sync" => {
-                sync_rule = match value()?.as_str() {
-                    "all" => SyncRule::All,
-                    "any" => SyncRule::Any,
-                    m => bail!("unknown --sync {m:?}: all or any"),
-                }
-            }
-            "--seed" => seed = Some(value()?.parse().context("--seed takes a whole number")?),
-            "--client-timeout" => {
-                timeout = value()?.parse().context("--client-timeout takes seconds")?;
-                if !(timeout.is_finite() && timeout > 0.0 && timeout < 1e6) {
-                    bail!("--client-timeout must be a positive number of seconds");
-                }
-            }
-            "--autostart" => autostart = true,
-            "--sync-clients" => {
-                sync_clients = value()?
-                    .parse()
-                    .context("--sync-clients takes a whole number")?
-            }
-            "--record" => record = Some(value()?.into()),
-            "--replay" => replay_file = Some(value()?.into()),
-            "-h" | "--help" => {
-                println!(
-                    "{USAGE}\n{HELP}\nBuilt-in scenes: {}.",
-                    simx_scenes::builtin_names()
-                );
-                return Ok(());
-            }
-            other => bail!("unknown argument {other:?}\n{USAGE}"),
-        }
+    if let Some(file) = &args.replay {
+        return replay_record(file);
     }
-    if let Some(file) = replay_file {
-        let started = std::time::Instant::now();
-        match replay(&file).with_context(|| format!("replaying {}", file.display()))? {
-            ReplayOutcome::Ok { steps } => {
-                println!(
-                    "replay ok: {steps} steps ({:.3} s)",
-                    started.elapsed().as_secs_f64()
-                );
-                return Ok(());
-            }
-            ReplayOutcome::Truncated { steps } => {
-                println!(
-                    "replay ok: {steps} steps, then the record ends in the middle of an entry (the recording server was killed?) ({:.3} s)",
-                    started.elapsed().as_secs_f64()
-                );
-                return Ok(());
-            }
-            ReplayOutcome::Diverged {
-                step,
-                recorded,
-                replayed,
-            } => {
-                eprintln!("replay diverged at step {step}: recorded digest {recorded:016x}, replayed {replayed:016x}");
-                std::process::exit(1);
-            }
-        }
-    }
-    let scene = Arc::new(simx_scenes::load(&scene)?);
+    let scene = Arc::new(simx_scenes::load(&args.scene)?);
     let mut config = ServerConfig::new(scene.clone());
-    config.sim.pacing = pacing;
-    config.sim.sync_rule = sync_rule;
-    config.sim.seed = seed.unwrap_or(scene.seed);
-    config.sim.client_timeout = Duration::from_secs_f64(timeout);
-    config.sim.autostart = autostart;
-    if sync_clients > config.max_clients {
-        bail!(
-            "--sync-clients {sync_clients}: the server takes at most {} clients",
-            config.max_clients
-        );
-    }
-    config.sim.sync_clients = sync_clients;
-    config.sim.record = record;
+    config.sim.pacing = match args.mode {
+        Mode::Realtime => Pacing::RealTime,
+        Mode::Fast => Pacing::Fast,
+        Mode::Sync => Pacing::Sync,
+    };
+    config.sim.sync_rule = match args.sync {
+        Sync::All => SyncRule::All,
+        Sync::Any => SyncRule::Any,
+    };
+    config.sim.seed = args.seed.unwrap_or(scene.seed);
+    config.sim.client_timeout = Duration::from_secs_f64(args.client_timeout);
+    config.sim.autostart = args.autostart;
+    config.sim.sync_clients = args.sync_clients;
+    config.sim.record = args.record;
     let rt = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()?;
+    let (bind, port) = (args.bind, args.port);
     rt.block_on(async move {
         let listener = tokio::net::TcpListener::bind((bind.as_str(), port))
             .await
@@ -172,6 +166,33 @@ fn run() -> anyhow::Result<()> {
         simx_server::run(listener, config, stop_signal()).await?;
         anyhow::Ok(())
     })
+}
+
+/// `--replay FILE`: report the outcome; exit 1 at a divergence.
+fn replay_record(file: &std::path::Path) -> anyhow::Result<()> {
+    let started = std::time::Instant::now();
+    let seconds = || started.elapsed().as_secs_f64();
+    match replay(file).with_context(|| format!("replaying {}", file.display()))? {
+        ReplayOutcome::Ok { steps } => {
+            println!("replay ok: {steps} steps ({:.3} s)", seconds());
+            Ok(())
+        }
+        ReplayOutcome::Truncated { steps } => {
+            println!(
+                "replay ok: {steps} steps, then the record ends in the middle of an entry (the recording server was killed?) ({:.3} s)",
+                seconds()
+            );
+            Ok(())
+        }
+        ReplayOutcome::Diverged {
+            step,
+            recorded,
+            replayed,
+        } => {
+            eprintln!("replay diverged at step {step}: recorded digest {recorded:016x}, replayed {replayed:016x}");
+            std::process::exit(1);
+        }
+    }
 }
 
 /// Completes on Ctrl-C (SIGINT) or SIGTERM, what `kill`, CI runners and

@@ -28,6 +28,9 @@ use crate::sim::{Pacing, SimConfig, SyncRule};
 pub use core::STRANGER_FRAME_LIMIT;
 pub use embedded::EmbeddedServer;
 
+/// Most connections a server serves at once unless told otherwise.
+pub const DEFAULT_MAX_CLIENTS: usize = 1024;
+
 /// Server settings beyond the simulation's.
 #[derive(Debug, Clone)]
 pub struct ServerConfig {
@@ -64,7 +67,7 @@ impl ServerConfig {
                 sync_clients: 0,
                 record: None,
             },
-            max_clients: 1024,
+            max_clients: DEFAULT_MAX_CLIENTS,
             handshake_timeout: Duration::from_secs(10),
             stall_timeout: Duration::from_secs(10),
             frame_memory: 1 << 30,
