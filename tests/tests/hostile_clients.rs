@@ -6,8 +6,9 @@
 use std::io::Write;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
-use rand_chacha::rand_core::{RngCore, SeedableRng};
-use rand_chacha::ChaCha8Rng;
+use proptest::prelude::*;
+use proptest::strategy::ValueTree;
+use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 use simx_client::{OpMode, ReturnCode};
 use simx_protocol::{
     encode_frame, read_frame, Call, CallResult, ClientFrame, Command, Request, ServerFrame,
@@ -15,21 +16,14 @@ use simx_protocol::{
 };
 use simx_tests::{connect, raw_connect, read_results, send_request, spawn_server};
 
-fn pick<T: Clone>(r: &mut ChaCha8Rng, items: &[T]) -> T {
-    items[(r.next_u64() % items.len() as u64) as usize].clone()
-}
-
 /// A handle: mostly near the real ones (0 to a few dozen), sometimes anything.
-fn handle(r: &mut ChaCha8Rng) -> i32 {
-    if r.next_u64() % 4 == 0 {
-        r.next_u64() as i32
-    } else {
-        (r.next_u64() % 80) as i32 - 5
-    }
+fn handle() -> impl Strategy<Value = i32> {
+    prop_oneof![3 => -5..75i32, 1 => any::<i32>()]
 }
 
-fn value(r: &mut ChaCha8Rng) -> f64 {
-    let specials = [
+/// A velocity or float signal: half of them NaN, infinite, huge or tiny.
+fn value() -> impl Strategy<Value = f64> {
+    let specials = vec![
         f64::NAN,
         f64::INFINITY,
         f64::NEG_INFINITY,
@@ -38,15 +32,16 @@ fn value(r: &mut ChaCha8Rng) -> f64 {
         -0.0,
         5e-324,
     ];
-    if r.next_u64() % 2 == 0 {
-        pick(r, &specials)
-    } else {
-        (r.next_u64() % 2001) as f64 / 10.0 - 100.0
-    }
+    prop_oneof![
+        prop::sample::select(specials),
+        (-1000..=1000i32).prop_map(|tenths| tenths as f64 / 10.0),
+    ]
 }
 
-fn name(r: &mut ChaCha8Rng) -> String {
-    let names = [
+/// Names that are empty, odd, someone else's, or far too long. Not the
+/// Hokuyo's switch: that one is the lockstep client's.
+fn name() -> impl Strategy<Value = String> {
+    prop::sample::select(vec![
         String::new(),
         "/".into(),
         "#".into(),
@@ -56,54 +51,66 @@ fn name(r: &mut ChaCha8Rng) -> String {
         "fastHokuyo_sensor1#0".into(),
         "\u{fffd}\u{0}ünïcode".into(),
         "x".repeat(10_000),
-    ];
-    pick(r, &names)
+    ])
 }
 
-fn hostile_call(r: &mut ChaCha8Rng) -> Call {
-    match r.next_u64() % 16 {
-        0 => Call::GetObjectHandle { name: name(r) },
-        1 => Call::GetObjectPosition {
-            object: handle(r),
-            relative_to: handle(r),
-        },
-        2 => Call::GetObjectOrientation {
-            object: handle(r),
-            relative_to: handle(r),
-        },
-        3 => Call::SetJointTargetVelocity {
-            joint: handle(r),
-            velocity: value(r),
-        },
-        4 => Call::GetJointPosition { joint: handle(r) },
-        5 => Call::ReadVisionSensor { sensor: handle(r) },
-        6 => Call::ReadHokuyo { sensor: handle(r) },
-        // Not the Hokuyo's switch (its name is not among these): that one is the lockstep client's.
-        7 => Call::SetSignal {
-            name: name(r),
-            value: SignalValue::Integer(r.next_u64() as i32),
-        },
-        8 => Call::SetSignal {
-            name: name(r),
-            value: SignalValue::Float(value(r)),
-        },
-        9 => Call::SetSignal {
-            name: name(r),
-            value: SignalValue::String(vec![0xAB; if r.next_u64() % 8 == 0 { 1 << 20 } else { 3 }]),
-        },
-        10 => Call::GetSignal {
+/// A string signal's value: mostly 3 bytes, sometimes 1 MiB.
+fn bytes() -> impl Strategy<Value = Vec<u8>> {
+    prop_oneof![7 => Just(vec![0xAB; 3]), 1 => Just(vec![0xAB; 1 << 20])]
+}
+
+fn hostile_call() -> impl Strategy<Value = Call> {
+    prop_oneof![
+        name().prop_map(|name| Call::GetObjectHandle { name }),
+        (handle(), handle()).prop_map(|(object, relative_to)| Call::GetObjectPosition {
+            object,
+            relative_to
+        }),
+        (handle(), handle()).prop_map(|(object, relative_to)| Call::GetObjectOrientation {
+            object,
+            relative_to
+        }),
+        (handle(), value())
+            .prop_map(|(joint, velocity)| Call::SetJointTargetVelocity { joint, velocity }),
+        handle().prop_map(|joint| Call::GetJointPosition { joint }),
+        handle().prop_map(|sensor| Call::ReadVisionSensor { sensor }),
+        handle().prop_map(|sensor| Call::ReadHokuyo { sensor }),
+        (name(), any::<i32>()).prop_map(|(name, v)| Call::SetSignal {
+            name,
+            value: SignalValue::Integer(v)
+        }),
+        (name(), value()).prop_map(|(name, v)| Call::SetSignal {
+            name,
+            value: SignalValue::Float(v)
+        }),
+        (name(), bytes()).prop_map(|(name, v)| Call::SetSignal {
+            name,
+            value: SignalValue::String(v)
+        }),
+        name().prop_map(|name| Call::GetSignal {
             kind: SignalKind::String,
-            name: name(r),
-        },
-        11 => Call::ClearSignal {
+            name
+        }),
+        name().prop_map(|name| Call::ClearSignal {
             kind: SignalKind::Integer,
-            name: name(r),
-        },
-        12 => Call::ClaimRobot { robot: handle(r) },
-        13 => Call::ReleaseRobot { robot: handle(r) },
-        14 => Call::GetCollisionCount { robot: handle(r) },
-        _ => Call::GetDigest,
-    }
+            name
+        }),
+        handle().prop_map(|robot| Call::ClaimRobot { robot }),
+        handle().prop_map(|robot| Call::ReleaseRobot { robot }),
+        handle().prop_map(|robot| Call::GetCollisionCount { robot }),
+        Just(Call::GetDigest),
+    ]
+}
+
+/// One to six hostile calls, each in any wire mode.
+fn hostile_request() -> impl Strategy<Value = Vec<Command>> {
+    let mode = prop::sample::select(vec![
+        WireMode::Once,
+        WireMode::Stream,
+        WireMode::Discontinue,
+    ]);
+    let command = (hostile_call(), mode).prop_map(|(call, mode)| Command { call, mode });
+    prop::collection::vec(command, 1..=6)
 }
 
 /// Send hostile requests until `stop`; every one must be answered in order,
@@ -115,20 +122,17 @@ fn harass(
     stop: &AtomicBool,
 ) -> usize {
     let mut s = raw_connect(server, &format!("hostile{seed}"));
-    let mut r = ChaCha8Rng::seed_from_u64(seed);
-    let modes = [WireMode::Once, WireMode::Stream, WireMode::Discontinue];
+    // Requests drawn one by one from a seeded runner: the same for every run.
+    let rng = TestRng::from_seed(RngAlgorithm::ChaCha, &[seed as u8; 32]);
+    let mut runner = TestRunner::new_with_rng(Config::default(), rng);
+    let requests = hostile_request();
     let mut count = 0;
     for seq in 1.. {
         if stop.load(Ordering::Relaxed) {
             break;
         }
-        let n = 1 + (r.next_u64() % 6) as usize;
-        let commands: Vec<Command> = (0..n)
-            .map(|_| Command {
-                call: hostile_call(&mut r),
-                mode: pick(&mut r, &modes),
-            })
-            .collect();
+        let commands = requests.new_tree(&mut runner).expect("a request").current();
+        let n = commands.len();
         let frame = ClientFrame::Request(Request { seq, commands });
         s.write_all(&encode_frame(&frame).unwrap()).unwrap();
         match read_frame::<ServerFrame, _>(&mut s) {
@@ -304,7 +308,7 @@ fn memory_floods_are_refused_with_reasons() {
 }
 
 #[test]
-fn oversized_requests_and_names_are_refused_and_every_reply_fits_a_frame() {
+fn oversized_requests_and_names_are_refused() {
     use simx_protocol::{MAX_COMMANDS_PER_REQUEST, MAX_NAME_LEN};
     let server = spawn_server("empty_room");
     let mut bystander = connect(&server, "bystander");
@@ -346,16 +350,24 @@ fn oversized_requests_and_names_are_refused_and_every_reply_fits_a_frame() {
     );
     assert!(matches!(r[0], CallResult::Ok(_)), "{r:?}");
     assert!(refusal(&r[1]).contains("at most 1024 bytes"), "{:?}", r[1]);
+    assert_eq!(bystander.get_ping_time().0, ReturnCode::OK);
+}
 
-    // The largest reply: the most streams, each of the longest name and with
-    // an error, a value that nearly fills the budget, then pings to the
-    // most calls a request may hold. All in one request of a new
-    // connection, so that its reply carries the streams too (they go out
-    // once per step and connection).
+/// The largest reply: the most streams, each of the longest name and with
+/// an error, a value that nearly fills the budget, then pings to the most
+/// calls a request may hold. All in one request of a new connection, so
+/// that its reply carries the streams too (they go out once per step and
+/// connection).
+#[test]
+fn the_largest_reply_fits_a_frame() {
+    use simx_protocol::{MAX_COMMANDS_PER_REQUEST, MAX_NAME_LEN};
     const FILL: usize = 12 << 20;
+    let server = spawn_server("empty_room");
+    let mut bystander = connect(&server, "bystander");
+    let mut s = raw_connect(&server, "filler");
     let r = ask(
         &mut s,
-        2,
+        1,
         vec![Call::SetSignal {
             name: "fill".into(),
             value: SignalValue::String(vec![5u8; FILL]),

@@ -1,5 +1,7 @@
 //! The named objects of a world, in a fixed order: their handles are indices.
 
+use std::f64::consts::{FRAC_PI_2, FRAC_PI_3};
+
 use simx_scenes::Scene;
 
 use super::frames::{frame_from_euler, Frame};
@@ -60,157 +62,39 @@ pub const CENTER_HEIGHT: f64 = 0.0957;
 /// Hokuyo sensor origin in the `youBot_center` frame, metres.
 pub const HOKUYO_ORIGIN: [f64; 3] = [-0.000234, -0.2300, 0.0780];
 
-fn parts() -> Vec<(&'static str, [f64; 3], [f64; 3], PartRole)> {
-    use std::f64::consts::{FRAC_PI_2, FRAC_PI_3};
-    let x_axis_joint = [0.0, FRAC_PI_2, 0.0];
-    vec![
-        ("youBot_center", [0.0; 3], [0.0; 3], PartRole::Frame),
-        (
-            "youBot_ref",
-            [-0.0001, 0.1662, -0.0957],
-            [0.0; 3],
-            PartRole::Frame,
-        ),
-        (
-            "rollingJoint_fl",
-            [-0.1586, 0.2280, -0.0454],
-            x_axis_joint,
-            PartRole::Wheel(0),
-        ),
-        (
-            "rollingJoint_rl",
-            [-0.1586, -0.2280, -0.0454],
-            x_axis_joint,
-            PartRole::Wheel(1),
-        ),
-        (
-            "rollingJoint_rr",
-            [0.1585, -0.2280, -0.0454],
-            x_axis_joint,
-            PartRole::Wheel(2),
-        ),
-        (
-            "rollingJoint_fr",
-            [0.1585, 0.2280, -0.0454],
-            x_axis_joint,
-            PartRole::Wheel(3),
-        ),
-        (
-            "fastHokuyo",
-            [-0.0002, -0.2300, 0.0500],
-            [0.0, 0.0, -FRAC_PI_2],
-            PartRole::Frame,
-        ),
-        (
-            "fastHokuyo_ref",
-            [-0.0002, -0.2300, 0.0150],
-            [0.0, 0.0, -FRAC_PI_2],
-            PartRole::Frame,
-        ),
-        (
-            "fastHokuyo_joint1",
-            [-0.000234, -0.2300, 0.0500],
-            [0.0; 3],
-            PartRole::HokuyoJoint(0),
-        ),
-        (
-            "fastHokuyo_joint2",
-            [-0.000234, -0.2300, 0.0500],
-            [0.0; 3],
-            PartRole::HokuyoJoint(1),
-        ),
-        (
-            "fastHokuyo_sensor1",
-            HOKUYO_ORIGIN,
-            [FRAC_PI_2, -FRAC_PI_3, 0.0],
-            PartRole::Hokuyo(0),
-        ),
-        (
-            "fastHokuyo_sensor2",
-            HOKUYO_ORIGIN,
-            [FRAC_PI_2, FRAC_PI_3, 0.0],
-            PartRole::Hokuyo(1),
-        ),
-        (
-            "rgbdSensor",
-            [-0.0003, -0.2500, 0.1300],
-            [0.0, 0.0, -FRAC_PI_2],
-            PartRole::Frame,
-        ),
-        (
-            "xyzSensor",
-            [-0.0003, -0.2528, 0.1300],
-            [FRAC_PI_2, 0.0, 0.0],
-            PartRole::Frame,
-        ),
-        (
-            "rgbSensor",
-            [-0.0003, -0.2528, 0.1300],
-            [FRAC_PI_2, 0.0, 0.0],
-            PartRole::Frame,
-        ),
-        (
-            "Rectangle22",
-            [-0.0001, 0.1662, 0.0489],
-            [0.0; 3],
-            PartRole::Frame,
-        ),
-        (
-            "youBot_gripperPositionTip",
-            [-0.0011, -0.0998, 0.1093],
-            [0.0; 3],
-            PartRole::Frame,
-        ),
-        (
-            "youBot_gripperPositionTarget",
-            [-0.0011, -0.0998, 0.1093],
-            [0.0; 3],
-            PartRole::Frame,
-        ),
-        (
-            "youBot_gripperOrientationTip",
-            [-0.0011, -0.0998, 0.1093],
-            [0.0; 3],
-            PartRole::Frame,
-        ),
-        (
-            "youBot_gripperOrientationTarget",
-            [-0.0011, -0.0998, 0.1093],
-            [0.0; 3],
-            PartRole::Frame,
-        ),
-        (
-            "youBotArmJoint0",
-            [-0.0001, 0.1662, 0.0489],
-            [0.0; 3],
-            PartRole::Arm(0),
-        ),
-        (
-            "youBotArmJoint1",
-            [-0.0001, 0.1662, 0.0489],
-            [0.0; 3],
-            PartRole::Arm(1),
-        ),
-        (
-            "youBotArmJoint2",
-            [-0.0001, 0.1662, 0.0489],
-            [0.0; 3],
-            PartRole::Arm(2),
-        ),
-        (
-            "youBotArmJoint3",
-            [-0.0001, 0.1662, 0.0489],
-            [0.0; 3],
-            PartRole::Arm(3),
-        ),
-        (
-            "youBotArmJoint4",
-            [-0.0001, 0.1662, 0.0489],
-            [0.0; 3],
-            PartRole::Arm(4),
-        ),
-    ]
-}
+/// A joint's frame turns the joint's axis, its z, onto the robot's +x.
+const X_AXIS_JOINT: [f64; 3] = [0.0, FRAC_PI_2, 0.0];
+
+/// Every part of a youBot: name, position (metres) and V-REP Euler angles
+/// (radians) in the `youBot_center` frame, and role.
+#[rustfmt::skip]
+const PARTS: [(&str, [f64; 3], [f64; 3], PartRole); 25] = [
+    ("youBot_center",                   [0.0; 3],                     [0.0; 3],                    PartRole::Frame),
+    ("youBot_ref",                      [-0.0001, 0.1662, -0.0957],   [0.0; 3],                    PartRole::Frame),
+    ("rollingJoint_fl",                 [-0.1586, 0.2280, -0.0454],   X_AXIS_JOINT,                PartRole::Wheel(0)),
+    ("rollingJoint_rl",                 [-0.1586, -0.2280, -0.0454],  X_AXIS_JOINT,                PartRole::Wheel(1)),
+    ("rollingJoint_rr",                 [0.1585, -0.2280, -0.0454],   X_AXIS_JOINT,                PartRole::Wheel(2)),
+    ("rollingJoint_fr",                 [0.1585, 0.2280, -0.0454],    X_AXIS_JOINT,                PartRole::Wheel(3)),
+    ("fastHokuyo",                      [-0.0002, -0.2300, 0.0500],   [0.0, 0.0, -FRAC_PI_2],      PartRole::Frame),
+    ("fastHokuyo_ref",                  [-0.0002, -0.2300, 0.0150],   [0.0, 0.0, -FRAC_PI_2],      PartRole::Frame),
+    ("fastHokuyo_joint1",               [-0.000234, -0.2300, 0.0500], [0.0; 3],                    PartRole::HokuyoJoint(0)),
+    ("fastHokuyo_joint2",               [-0.000234, -0.2300, 0.0500], [0.0; 3],                    PartRole::HokuyoJoint(1)),
+    ("fastHokuyo_sensor1",              HOKUYO_ORIGIN,                [FRAC_PI_2, -FRAC_PI_3, 0.0], PartRole::Hokuyo(0)),
+    ("fastHokuyo_sensor2",              HOKUYO_ORIGIN,                [FRAC_PI_2, FRAC_PI_3, 0.0], PartRole::Hokuyo(1)),
+    ("rgbdSensor",                      [-0.0003, -0.2500, 0.1300],   [0.0, 0.0, -FRAC_PI_2],      PartRole::Frame),
+    ("xyzSensor",                       [-0.0003, -0.2528, 0.1300],   [FRAC_PI_2, 0.0, 0.0],       PartRole::Frame),
+    ("rgbSensor",                       [-0.0003, -0.2528, 0.1300],   [FRAC_PI_2, 0.0, 0.0],       PartRole::Frame),
+    ("Rectangle22",                     [-0.0001, 0.1662, 0.0489],    [0.0; 3],                    PartRole::Frame),
+    ("youBot_gripperPositionTip",       [-0.0011, -0.0998, 0.1093],   [0.0; 3],                    PartRole::Frame),
+    ("youBot_gripperPositionTarget",    [-0.0011, -0.0998, 0.1093],   [0.0; 3],                    PartRole::Frame),
+    ("youBot_gripperOrientationTip",    [-0.0011, -0.0998, 0.1093],   [0.0; 3],                    PartRole::Frame),
+    ("youBot_gripperOrientationTarget", [-0.0011, -0.0998, 0.1093],   [0.0; 3],                    PartRole::Frame),
+    ("youBotArmJoint0",                 [-0.0001, 0.1662, 0.0489],    [0.0; 3],                    PartRole::Arm(0)),
+    ("youBotArmJoint1",                 [-0.0001, 0.1662, 0.0489],    [0.0; 3],                    PartRole::Arm(1)),
+    ("youBotArmJoint2",                 [-0.0001, 0.1662, 0.0489],    [0.0; 3],                    PartRole::Arm(2)),
+    ("youBotArmJoint3",                 [-0.0001, 0.1662, 0.0489],    [0.0; 3],                    PartRole::Arm(3)),
+    ("youBotArmJoint4",                 [-0.0001, 0.1662, 0.0489],    [0.0; 3],                    PartRole::Arm(4)),
+];
 
 /// Build the object table of a scene: per robot (scene order) the model
 /// itself and its parts, then the obstacles, then the scene dummies.
@@ -226,7 +110,7 @@ pub fn object_table(scene: &Scene) -> Vec<Object> {
                 role: PartRole::Frame,
             },
         });
-        for (name, pos, euler, role) in parts() {
+        for (name, pos, euler, role) in PARTS {
             out.push(Object {
                 name: format!("{name}{suffix}"),
                 kind: ObjectKind::RobotPart {

@@ -172,7 +172,10 @@ pub fn wrap_to_pi(a: f64) -> f64 {
     (a + PI).rem_euclid(2.0 * PI) - PI
 }
 
-/// The ray layout of a two-sensor fastHokuyo (youbot-hokuyo.md §5.3).
+/// The ray layout of a two-sensor fastHokuyo: the TRS scene's two 120°
+/// vision sensors, each turned ∓60° on its joint, whose "coordinates from
+/// image" filter samples points evenly in the image plane, not in angle
+/// (CoppeliaRobotics/simVision `simVision.cpp`, `coordinatesFromWorkImg`).
 ///
 /// Beams `0..n/2` belong to sensor 1, `n/2..n` to sensor 2. Within a sensor,
 /// sample `j` of `m` has `t = −1 + 2j/(m−1)` and angle `atan(tan(h)·t)` from

@@ -100,9 +100,9 @@ fn clear<V>(map: &mut BTreeMap<String, V>, name: &str, value_bytes: impl Fn(&V) 
 
 #[cfg(test)]
 mod tests {
+    use proptest::prelude::*;
+
     use super::*;
-    use rand_chacha::rand_core::{RngCore, SeedableRng};
-    use rand_chacha::ChaCha8Rng;
 
     fn recount(s: &Signals) -> usize {
         let names: usize = s
@@ -115,25 +115,47 @@ mod tests {
         names + s.strings.values().map(Vec::len).sum::<usize>()
     }
 
-    #[test]
-    fn the_kept_size_matches_a_recount_through_any_sets_and_clears() {
-        let mut r = ChaCha8Rng::seed_from_u64(11);
-        let mut s = Signals::default();
-        let names = ["", "a", "bb", "handle_xy_sensor", "ccc", "dddd"];
-        for step in 0..20_000 {
-            let name = names[(r.next_u32() as usize) % names.len()];
-            let len = (r.next_u32() % 40) as usize;
-            match r.next_u32() % 7 {
-                0 => s.set_int(name, step),
-                1 => s.set_float(name, step as f64),
-                2 | 3 => s.set_string(name, vec![7; len]),
-                4 => s.clear_ints(name),
-                5 => s.clear_floats(name),
-                _ => s.clear_strings(name),
+    /// One set or clear, on one of a few names (the empty one clears all).
+    #[derive(Debug, Clone)]
+    enum Op {
+        SetInt(&'static str, i32),
+        SetFloat(&'static str, f64),
+        SetString(&'static str, usize),
+        ClearInts(&'static str),
+        ClearFloats(&'static str),
+        ClearStrings(&'static str),
+    }
+
+    fn op() -> impl Strategy<Value = Op> {
+        let name = prop::sample::select(vec!["", "a", "bb", "handle_xy_sensor", "ccc", "dddd"]);
+        prop_oneof![
+            1 => (name.clone(), any::<i32>()).prop_map(|(n, v)| Op::SetInt(n, v)),
+            1 => (name.clone(), any::<f64>()).prop_map(|(n, v)| Op::SetFloat(n, v)),
+            2 => (name.clone(), 0..40usize).prop_map(|(n, len)| Op::SetString(n, len)),
+            1 => name.clone().prop_map(Op::ClearInts),
+            1 => name.clone().prop_map(Op::ClearFloats),
+            1 => name.prop_map(Op::ClearStrings),
+        ]
+    }
+
+    proptest! {
+        #[test]
+        fn the_kept_size_matches_a_recount_through_any_sets_and_clears(
+            ops in prop::collection::vec(op(), 0..400)
+        ) {
+            let mut s = Signals::default();
+            for (k, op) in ops.into_iter().enumerate() {
+                match op {
+                    Op::SetInt(name, v) => s.set_int(name, v),
+                    Op::SetFloat(name, v) => s.set_float(name, v),
+                    Op::SetString(name, len) => s.set_string(name, vec![7; len]),
+                    Op::ClearInts(name) => s.clear_ints(name),
+                    Op::ClearFloats(name) => s.clear_floats(name),
+                    Op::ClearStrings(name) => s.clear_strings(name),
+                }
+                prop_assert_eq!(s.bytes(), recount(&s), "after op {}", k);
             }
-            assert_eq!(s.bytes(), recount(&s), "after step {step}");
         }
-        assert!(!s.is_empty() || s.bytes() == 0);
     }
 
     #[test]

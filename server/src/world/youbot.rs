@@ -1,10 +1,14 @@
 //! The youBot base: dimensions, mecanum kinematics and limits.
 //!
-//! Frames and signs follow the V-REP model as the TRS scene has it
-//! (youbot-hokuyo.md §4): in the `youBot_center` frame a positive body
-//! velocity along +y is "backwards" (away from the sensors), and positive
-//! joint speeds roll the body towards −y. Wheel order everywhere is the TRS
-//! order: fl, rl, rr, fr.
+//! Frames and signs follow the V-REP youBot model as the TRS scene has it
+//! (ULgRobotics/trs, `youbot/house-no-landmark-objects.ttt`, whose wheel
+//! scripts put the rollers at 45° in an X pattern): in the `youBot_center`
+//! frame a positive body velocity along +y is "backwards" (away from the
+//! sensors), and positive joint speeds roll the body towards −y. Wheel
+//! order everywhere is the TRS order of `youbot_init.m`'s `wheelJoints`:
+//! fl, rl, rr, fr. Dimensions are the scene's (wheel radius 0.05 m, half
+//! track 0.1585 m, half wheelbase 0.228 m), within a centimetre of the KUKA
+//! youBot's data sheet.
 
 /// Wheel radius, metres.
 pub const WHEEL_RADIUS: f64 = 0.05;
@@ -43,8 +47,11 @@ pub struct BodyTwist {
     pub omega: f64,
 }
 
-/// Forward kinematics: the body twist produced by the wheel joint speeds
-/// (youbot-hokuyo.md §4.3).
+/// Forward kinematics: the body twist produced by the wheel joint speeds,
+/// for mecanum wheels rolling without slip across their rollers (the
+/// standard X-pattern model, e.g. Taheri, Qiao and Ghaeminezhad, "Kinematic
+/// model of a four mecanum wheeled mobile robot", IJCA 113(3), 2015), with
+/// the TRS scene's signs.
 pub fn twist_from_wheels(q: WheelSpeeds) -> BodyTwist {
     let [fl, rl, rr, fr] = q;
     let r4 = WHEEL_RADIUS / 4.0;
@@ -60,7 +67,7 @@ pub fn wheels_from_twist(t: BodyTwist) -> WheelSpeeds {
     let f = t.vy / WHEEL_RADIUS;
     let l = t.vx / WHEEL_RADIUS;
     let r = t.omega * A_PLUS_B / WHEEL_RADIUS;
-    // The youbot_drive mapping (youbot-hokuyo.md §3.2) with f, l, r in rad/s.
+    // The mapping of ULgRobotics/trs `matlab/youbot_drive.m`, with f, l, r in rad/s.
     [-f - l + r, -f + l + r, -f - l - r, -f + l - r]
 }
 
