@@ -6,7 +6,9 @@ use std::io::Read;
 use std::time::{Duration, Instant};
 
 use simx_client::{OpMode, ReturnCode};
-use simx_protocol::{read_frame, Call, CallResult, ProtocolError, ServerFrame, WireMode};
+use simx_protocol::{
+    read_frame, Call, CallResult, ProtocolError, ServerFrame, SignalKind, SignalValue, WireMode,
+};
 use simx_tests::{connect, raw_connect, read_results, send_request, spawn_with};
 
 /// Read frames until the server closes the connection; the frames read.
@@ -97,9 +99,9 @@ fn a_client_that_stops_reading_is_dropped_and_its_claim_released() {
     let mut stuck = raw_connect(&server, "stuck");
     let claim_and_fill = vec![
         Call::ClaimRobot { robot },
-        Call::SetStringSignal {
+        Call::SetSignal {
             name: "big".into(),
-            value: vec![3; 1 << 20],
+            value: SignalValue::String(vec![3; 1 << 20]),
         },
     ];
     send_request(&mut stuck, 1, claim_and_fill, WireMode::Once);
@@ -117,7 +119,10 @@ fn a_client_that_stops_reading_is_dropped_and_its_claim_released() {
     // 64 MiB of replies asked for, far more than the sockets buffer, and none read.
     const ASKED: usize = 64;
     for seq in 0..ASKED as u64 {
-        let get = Call::GetStringSignal { name: "big".into() };
+        let get = Call::GetSignal {
+            kind: SignalKind::String,
+            name: "big".into(),
+        };
         send_request(&mut stuck, 10 + seq, vec![get], WireMode::Once);
     }
 
@@ -172,9 +177,9 @@ fn large_frames_share_a_memory_budget_and_a_stalled_one_is_dropped() {
     let mut s = raw_connect(&server, "big");
     s.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
     let big = std::thread::spawn(move || {
-        let set = Call::SetStringSignal {
+        let set = Call::SetSignal {
             name: "big".into(),
-            value: vec![1; 10 << 20],
+            value: SignalValue::String(vec![1; 10 << 20]),
         };
         let asked = Instant::now();
         send_request(&mut s, 1, vec![set], WireMode::Once);
@@ -210,4 +215,93 @@ fn large_frames_share_a_memory_budget_and_a_stalled_one_is_dropped() {
         ),
         other => panic!("expected one Fatal frame, got {other:?}"),
     }
+}
+
+/// Connections that announce a 16 MiB frame before saying Hello (only the
+/// four bytes `00 00 00 01`) would each hold 16 MiB of the shared frame
+/// memory until their handshake time-out; 64 of them would hold it all.
+/// A stranger's frames are capped instead, and a real client's large
+/// request beside a hundred of them is answered at once.
+#[test]
+fn strangers_cannot_reserve_the_memory_of_large_requests() {
+    use std::io::Write;
+    const STRANGERS: usize = 100;
+    let server = spawn_with("empty_room", |_| {});
+    let mut bystander = connect(&server, "bystander");
+    let strangers: Vec<std::net::TcpStream> = (0..STRANGERS)
+        .map(|_| {
+            let mut s = std::net::TcpStream::connect(server.addr()).unwrap();
+            s.write_all(&[0, 0, 0, 1]).unwrap();
+            s
+        })
+        .collect();
+    // Round trips on another connection give the server's thread the turns
+    // in which it reads the strangers' bytes.
+    for _ in 0..200 {
+        assert_eq!(bystander.get_ping_time().0, ReturnCode::OK);
+    }
+
+    // 80 calls with names of 1000 bytes: a frame over 64 KiB, which needs room.
+    let mut s = raw_connect(&server, "large request");
+    let calls: Vec<Call> = (0..80)
+        .map(|k| Call::GetObjectHandle {
+            name: format!("{k:04}{}", "x".repeat(996)),
+        })
+        .collect();
+    let asked = Instant::now();
+    send_request(&mut s, 1, calls, WireMode::Once);
+    let results = read_results(&mut s, 1);
+    let waited = asked.elapsed();
+    assert_eq!(results.len(), 80);
+    assert!(
+        waited < Duration::from_secs(2),
+        "the large request waited {waited:?} beside the strangers"
+    );
+
+    for mut stranger in strangers {
+        stranger
+            .set_read_timeout(Some(Duration::from_secs(10)))
+            .unwrap();
+        match frames_until_closed(&mut stranger).as_slice() {
+            [ServerFrame::Fatal { reason }] => {
+                assert!(reason.contains("before the handshake"), "{reason}")
+            }
+            other => panic!("expected one Fatal frame, got {other:?}"),
+        }
+    }
+}
+
+/// A connection that never said Hello, holding a half-sent frame, does
+/// not hold up the server's shutdown.
+#[test]
+fn shutdown_does_not_wait_for_a_stranger() {
+    use std::io::Write;
+    let server = spawn_with("empty_room", |c| {
+        c.handshake_timeout = Duration::from_secs(60);
+        c.stall_timeout = Duration::from_secs(60);
+    });
+    let mut bystander = connect(&server, "bystander");
+    let mut stranger = std::net::TcpStream::connect(server.addr()).unwrap();
+    // A frame of 1000 bytes announced, 10 of them sent.
+    let mut half = 1000u32.to_le_bytes().to_vec();
+    half.extend_from_slice(&[0; 10]);
+    stranger.write_all(&half).unwrap();
+    for _ in 0..200 {
+        assert_eq!(bystander.get_ping_time().0, ReturnCode::OK);
+    }
+
+    let asked = Instant::now();
+    server.stop().unwrap();
+    let took = asked.elapsed();
+    assert!(
+        took < Duration::from_secs(2),
+        "shutdown waited {took:?} for the stranger"
+    );
+    stranger
+        .set_read_timeout(Some(Duration::from_secs(10)))
+        .unwrap();
+    assert!(
+        frames_until_closed(&mut stranger).is_empty(),
+        "a stranger is closed without a word"
+    );
 }

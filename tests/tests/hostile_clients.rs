@@ -6,30 +6,24 @@
 use std::io::Write;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
-use rand_chacha::rand_core::{RngCore, SeedableRng};
-use rand_chacha::ChaCha8Rng;
+use proptest::prelude::*;
+use proptest::strategy::ValueTree;
+use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 use simx_client::{OpMode, ReturnCode};
 use simx_protocol::{
-    encode_frame, read_frame, Call, CallResult, ClientFrame, Command, Request, ServerFrame, Value,
-    WireMode,
+    encode_frame, read_frame, Call, CallResult, ClientFrame, Command, Request, ServerFrame,
+    SignalKind, SignalValue, Value, WireMode,
 };
 use simx_tests::{connect, raw_connect, read_results, send_request, spawn_server};
 
-fn pick<T: Clone>(r: &mut ChaCha8Rng, items: &[T]) -> T {
-    items[(r.next_u64() % items.len() as u64) as usize].clone()
-}
-
 /// A handle: mostly near the real ones (0 to a few dozen), sometimes anything.
-fn handle(r: &mut ChaCha8Rng) -> i32 {
-    if r.next_u64() % 4 == 0 {
-        r.next_u64() as i32
-    } else {
-        (r.next_u64() % 80) as i32 - 5
-    }
+fn handle() -> impl Strategy<Value = i32> {
+    prop_oneof![3 => -5..75i32, 1 => any::<i32>()]
 }
 
-fn value(r: &mut ChaCha8Rng) -> f64 {
-    let specials = [
+/// A velocity or float signal: half of them NaN, infinite, huge or tiny.
+fn value() -> impl Strategy<Value = f64> {
+    let specials = vec![
         f64::NAN,
         f64::INFINITY,
         f64::NEG_INFINITY,
@@ -38,15 +32,16 @@ fn value(r: &mut ChaCha8Rng) -> f64 {
         -0.0,
         5e-324,
     ];
-    if r.next_u64() % 2 == 0 {
-        pick(r, &specials)
-    } else {
-        (r.next_u64() % 2001) as f64 / 10.0 - 100.0
-    }
+    prop_oneof![
+        prop::sample::select(specials),
+        (-1000..=1000i32).prop_map(|tenths| tenths as f64 / 10.0),
+    ]
 }
 
-fn name(r: &mut ChaCha8Rng) -> String {
-    let names = [
+/// Names that are empty, odd, someone else's, or far too long. Not the
+/// Hokuyo's switch: that one is the lockstep client's.
+fn name() -> impl Strategy<Value = String> {
+    prop::sample::select(vec![
         String::new(),
         "/".into(),
         "#".into(),
@@ -56,48 +51,66 @@ fn name(r: &mut ChaCha8Rng) -> String {
         "fastHokuyo_sensor1#0".into(),
         "\u{fffd}\u{0}ünïcode".into(),
         "x".repeat(10_000),
-    ];
-    pick(r, &names)
+    ])
 }
 
-fn hostile_call(r: &mut ChaCha8Rng) -> Call {
-    match r.next_u64() % 16 {
-        0 => Call::GetObjectHandle { name: name(r) },
-        1 => Call::GetObjectPosition {
-            object: handle(r),
-            relative_to: handle(r),
-        },
-        2 => Call::GetObjectOrientation {
-            object: handle(r),
-            relative_to: handle(r),
-        },
-        3 => Call::SetJointTargetVelocity {
-            joint: handle(r),
-            velocity: value(r),
-        },
-        4 => Call::GetJointPosition { joint: handle(r) },
-        5 => Call::ReadVisionSensor { sensor: handle(r) },
-        6 => Call::ReadHokuyo { sensor: handle(r) },
-        // Not the Hokuyo's switch (its name is not among these): that one is the lockstep client's.
-        7 => Call::SetIntegerSignal {
-            name: name(r),
-            value: r.next_u64() as i32,
-        },
-        8 => Call::SetFloatSignal {
-            name: name(r),
-            value: value(r),
-        },
-        9 => Call::SetStringSignal {
-            name: name(r),
-            value: vec![0xAB; if r.next_u64() % 8 == 0 { 1 << 20 } else { 3 }],
-        },
-        10 => Call::GetStringSignal { name: name(r) },
-        11 => Call::ClearIntegerSignal { name: name(r) },
-        12 => Call::ClaimRobot { robot: handle(r) },
-        13 => Call::ReleaseRobot { robot: handle(r) },
-        14 => Call::GetCollisionCount { robot: handle(r) },
-        _ => Call::GetDigest,
-    }
+/// A string signal's value: mostly 3 bytes, sometimes 1 MiB.
+fn bytes() -> impl Strategy<Value = Vec<u8>> {
+    prop_oneof![7 => Just(vec![0xAB; 3]), 1 => Just(vec![0xAB; 1 << 20])]
+}
+
+fn hostile_call() -> impl Strategy<Value = Call> {
+    prop_oneof![
+        name().prop_map(|name| Call::GetObjectHandle { name }),
+        (handle(), handle()).prop_map(|(object, relative_to)| Call::GetObjectPosition {
+            object,
+            relative_to
+        }),
+        (handle(), handle()).prop_map(|(object, relative_to)| Call::GetObjectOrientation {
+            object,
+            relative_to
+        }),
+        (handle(), value())
+            .prop_map(|(joint, velocity)| Call::SetJointTargetVelocity { joint, velocity }),
+        handle().prop_map(|joint| Call::GetJointPosition { joint }),
+        handle().prop_map(|sensor| Call::ReadVisionSensor { sensor }),
+        handle().prop_map(|sensor| Call::ReadHokuyo { sensor }),
+        (name(), any::<i32>()).prop_map(|(name, v)| Call::SetSignal {
+            name,
+            value: SignalValue::Integer(v)
+        }),
+        (name(), value()).prop_map(|(name, v)| Call::SetSignal {
+            name,
+            value: SignalValue::Float(v)
+        }),
+        (name(), bytes()).prop_map(|(name, v)| Call::SetSignal {
+            name,
+            value: SignalValue::String(v)
+        }),
+        name().prop_map(|name| Call::GetSignal {
+            kind: SignalKind::String,
+            name
+        }),
+        name().prop_map(|name| Call::ClearSignal {
+            kind: SignalKind::Integer,
+            name
+        }),
+        handle().prop_map(|robot| Call::ClaimRobot { robot }),
+        handle().prop_map(|robot| Call::ReleaseRobot { robot }),
+        handle().prop_map(|robot| Call::GetCollisionCount { robot }),
+        Just(Call::GetDigest),
+    ]
+}
+
+/// One to six hostile calls, each in any wire mode.
+fn hostile_request() -> impl Strategy<Value = Vec<Command>> {
+    let mode = prop::sample::select(vec![
+        WireMode::Once,
+        WireMode::Stream,
+        WireMode::Discontinue,
+    ]);
+    let command = (hostile_call(), mode).prop_map(|(call, mode)| Command { call, mode });
+    prop::collection::vec(command, 1..=6)
 }
 
 /// Send hostile requests until `stop`; every one must be answered in order,
@@ -109,20 +122,17 @@ fn harass(
     stop: &AtomicBool,
 ) -> usize {
     let mut s = raw_connect(server, &format!("hostile{seed}"));
-    let mut r = ChaCha8Rng::seed_from_u64(seed);
-    let modes = [WireMode::Once, WireMode::Stream, WireMode::Discontinue];
+    // Requests drawn one by one from a seeded runner: the same for every run.
+    let rng = TestRng::from_seed(RngAlgorithm::ChaCha, &[seed as u8; 32]);
+    let mut runner = TestRunner::new_with_rng(Config::default(), rng);
+    let requests = hostile_request();
     let mut count = 0;
     for seq in 1.. {
         if stop.load(Ordering::Relaxed) {
             break;
         }
-        let n = 1 + (r.next_u64() % 6) as usize;
-        let commands: Vec<Command> = (0..n)
-            .map(|_| Command {
-                call: hostile_call(&mut r),
-                mode: pick(&mut r, &modes),
-            })
-            .collect();
+        let commands = requests.new_tree(&mut runner).expect("a request").current();
+        let n = commands.len();
         let frame = ClientFrame::Request(Request { seq, commands });
         s.write_all(&encode_frame(&frame).unwrap()).unwrap();
         match read_frame::<ServerFrame, _>(&mut s) {
@@ -238,15 +248,18 @@ fn memory_floods_are_refused_with_reasons() {
     let mut bystander = connect(&server, "bystander");
     let mut s = raw_connect(&server, "flood");
     let big = vec![7u8; 10 << 20];
-    let set = |name: &str, value: &Vec<u8>| Call::SetStringSignal {
+    let set = |name: &str, value: &Vec<u8>| Call::SetSignal {
         name: name.into(),
-        value: value.clone(),
+        value: SignalValue::String(value.clone()),
     };
     let r = ask(&mut s, 1, vec![set("big", &big)], WireMode::Once);
     assert!(matches!(r[0], CallResult::Ok(_)), "{r:?}");
 
     // Forty copies of a 10 MiB value in one reply: the first fits, the rest are refused.
-    let get = Call::GetStringSignal { name: "big".into() };
+    let get = Call::GetSignal {
+        kind: SignalKind::String,
+        name: "big".into(),
+    };
     let r = ask(&mut s, 2, vec![get; 40], WireMode::Once);
     assert_eq!(r.len(), 40);
     assert!(matches!(&r[0], CallResult::Ok(Value::Bytes(b)) if b.len() == 10 << 20));
@@ -277,7 +290,8 @@ fn memory_floods_are_refused_with_reasons() {
 
     // At most 1024 streams per client.
     let streams: Vec<Call> = (0..1100)
-        .map(|k| Call::GetIntegerSignal {
+        .map(|k| Call::GetSignal {
+            kind: SignalKind::Integer,
             name: format!("n{k}"),
         })
         .collect();
@@ -294,16 +308,16 @@ fn memory_floods_are_refused_with_reasons() {
 }
 
 #[test]
-fn oversized_requests_and_names_are_refused_and_every_reply_fits_a_frame() {
+fn oversized_requests_and_names_are_refused() {
     use simx_protocol::{MAX_COMMANDS_PER_REQUEST, MAX_NAME_LEN};
     let server = spawn_server("empty_room");
     let mut bystander = connect(&server, "bystander");
 
     // One call more than a request may hold: refused before any of it runs.
     let mut s = raw_connect(&server, "long request");
-    let mut calls = vec![Call::SetIntegerSignal {
+    let mut calls = vec![Call::SetSignal {
         name: "ran".into(),
-        value: 1,
+        value: SignalValue::Integer(1),
     }];
     calls.extend(std::iter::repeat_n(Call::Ping, MAX_COMMANDS_PER_REQUEST));
     send_request(&mut s, 1, calls, WireMode::Once);
@@ -321,7 +335,10 @@ fn oversized_requests_and_names_are_refused_and_every_reply_fits_a_frame() {
 
     // Names: up to MAX_NAME_LEN bytes.
     let mut s = raw_connect(&server, "names");
-    let set = |name: String| Call::SetIntegerSignal { name, value: 7 };
+    let set = |name: String| Call::SetSignal {
+        name,
+        value: SignalValue::Integer(7),
+    };
     let r = ask(
         &mut s,
         1,
@@ -333,19 +350,27 @@ fn oversized_requests_and_names_are_refused_and_every_reply_fits_a_frame() {
     );
     assert!(matches!(r[0], CallResult::Ok(_)), "{r:?}");
     assert!(refusal(&r[1]).contains("at most 1024 bytes"), "{:?}", r[1]);
+    assert_eq!(bystander.get_ping_time().0, ReturnCode::OK);
+}
 
-    // The largest reply: the most streams, each of the longest name and with
-    // an error, a value that nearly fills the budget, then pings to the
-    // most calls a request may hold. All in one request of a new
-    // connection, so that its reply carries the streams too (they go out
-    // once per step and connection).
+/// The largest reply: the most streams, each of the longest name and with
+/// an error, a value that nearly fills the budget, then pings to the most
+/// calls a request may hold. All in one request of a new connection, so
+/// that its reply carries the streams too (they go out once per step and
+/// connection).
+#[test]
+fn the_largest_reply_fits_a_frame() {
+    use simx_protocol::{MAX_COMMANDS_PER_REQUEST, MAX_NAME_LEN};
     const FILL: usize = 12 << 20;
+    let server = spawn_server("empty_room");
+    let mut bystander = connect(&server, "bystander");
+    let mut s = raw_connect(&server, "filler");
     let r = ask(
         &mut s,
-        2,
-        vec![Call::SetStringSignal {
+        1,
+        vec![Call::SetSignal {
             name: "fill".into(),
-            value: vec![5u8; FILL],
+            value: SignalValue::String(vec![5u8; FILL]),
         }],
         WireMode::Once,
     );
@@ -357,13 +382,15 @@ fn oversized_requests_and_names_are_refused_and_every_reply_fits_a_frame() {
     };
     let mut full: Vec<Command> = (0..1024)
         .map(|k| Command {
-            call: Call::GetIntegerSignal {
+            call: Call::GetSignal {
+                kind: SignalKind::Integer,
                 name: format!("{k:04}{}", "m".repeat(MAX_NAME_LEN - 4)),
             },
             mode: WireMode::Stream,
         })
         .collect();
-    full.push(once(Call::GetStringSignal {
+    full.push(once(Call::GetSignal {
+        kind: SignalKind::String,
         name: "fill".into(),
     }));
     full.resize_with(MAX_COMMANDS_PER_REQUEST, || once(Call::Ping));
