@@ -11,6 +11,7 @@ use crate::model::{
     Bounds, LaserConfig, Obstacle, ObstacleKind, Pose2, RobotModel, RobotSpec, Scene,
 };
 use crate::shapes::Shape;
+use simx_geometry::Frame;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -317,8 +318,8 @@ pub fn parse_scene(text: &str, file: &str) -> Result<Scene, SceneError> {
             yaw: r.pose[2],
         };
         let footprint = model.footprint_at(start);
-        let (lo, hi) = footprint.aabb();
-        if !bounds.contains(lo) || !bounds.contains(hi) {
+        let extent = footprint.bounding_box();
+        if !bounds.contains(extent.min) || !bounds.contains(extent.max) {
             return Err(ctx.err(
                 span,
                 format!(
@@ -379,22 +380,20 @@ fn shapes_overlap(a: &Shape, footprint: &Shape) -> bool {
     else {
         return false;
     };
-    let (s, c) = libm::sincos(yaw);
+    let frame = Frame::new(center, yaw);
     const N: usize = 24;
     for i in 0..=N {
         for j in 0..=N {
             let u = -1.0 + 2.0 * i as f64 / N as f64;
             let v = -1.0 + 2.0 * j as f64 / N as f64;
-            let lx = u * half_extents[0];
-            let ly = v * half_extents[1];
-            let p = [center[0] + c * lx - s * ly, center[1] + s * lx + c * ly];
+            let p = frame.to_world([u * half_extents[0], v * half_extents[1]]);
             if a.contains(p) {
                 return true;
             }
         }
     }
     // A thin obstacle could pass between samples: also test its centre.
-    let local = crate::shapes::to_local(a.center(), center, yaw);
+    let local = frame.to_local(a.center());
     local[0].abs() <= half_extents[0] && local[1].abs() <= half_extents[1]
 }
 

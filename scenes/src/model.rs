@@ -13,21 +13,9 @@ pub struct Pose2 {
     pub yaw: f64,
 }
 
-/// An axis-aligned rectangle of the world, metres. Robots must stay inside it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Bounds {
-    /// Lower-left corner.
-    pub min: Vec2,
-    /// Upper-right corner.
-    pub max: Vec2,
-}
-
-impl Bounds {
-    /// True if `p` lies inside or on the bounds.
-    pub fn contains(&self, p: Vec2) -> bool {
-        p[0] >= self.min[0] && p[0] <= self.max[0] && p[1] >= self.min[1] && p[1] <= self.max[1]
-    }
-}
+/// An axis-aligned rectangle of the world, metres (`min`, `max`). Robots
+/// must stay inside it.
+pub type Bounds = simx_geometry::Aabb;
 
 /// Laser settings shared by every robot of the scene.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -96,7 +84,8 @@ impl RobotModel {
     /// Half extents of the collision footprint in the robot frame (x, y), metres.
     ///
     /// For the youBot: the wheels' contact spheres reach ±0.208 m in x and the
-    /// chassis ±0.285 m in y (youbot-hokuyo.md §4.2).
+    /// chassis ±0.285 m in y (the youBot model of the TRS scene, ULgRobotics/trs
+    /// `youbot/house-no-landmark-objects.ttt`).
     pub fn footprint_half_extents(self) -> Vec2 {
         match self {
             RobotModel::YouBot => [0.208, 0.285],
@@ -105,8 +94,7 @@ impl RobotModel {
 
     /// Radius of the disc that contains the footprint at any yaw, metres.
     pub fn footprint_radius(self) -> f64 {
-        let h = self.footprint_half_extents();
-        (h[0] * h[0] + h[1] * h[1]).sqrt()
+        simx_geometry::norm(self.footprint_half_extents())
     }
 
     /// The footprint as an obstacle-like rectangle at `pose`.

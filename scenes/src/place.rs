@@ -1,6 +1,10 @@
 //! Seeded placement of extra robots in a scene's free space (for benchmarks
 //! and crowd experiments).
 
+use rand::seq::SliceRandom;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
 use crate::error::SceneError;
 use crate::model::{Pose2, RobotModel, RobotSpec, Scene};
 
@@ -34,7 +38,9 @@ impl Scene {
         }
         let model = RobotModel::YouBot;
         let radius = model.footprint_radius();
-        let mut rng = SplitMix64(seed ^ 0x5EED_0000_0B07);
+        // Salted, so that a caller drawing from a ChaCha8 generator seeded
+        // with the same `seed` gets another stream than the placement.
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5EED_0000_0B07);
         let mut candidates = Vec::new();
         let (min, max) = (scene.bounds.min, scene.bounds.max);
         // Wider spacing in worlds so large that the lattice would pass MAX_CANDIDATES points.
@@ -49,11 +55,7 @@ impl Scene {
             }
             y += spacing;
         }
-        // Fisher–Yates with the seeded generator.
-        for i in (1..candidates.len()).rev() {
-            let j = (rng.next() % (i as u64 + 1)) as usize;
-            candidates.swap(i, j);
-        }
+        candidates.shuffle(&mut rng);
         let mut copy_index = 0usize;
         for p in candidates {
             if scene.robots.len() == total {
@@ -76,8 +78,7 @@ impl Scene {
                     break n;
                 }
             };
-            let yaw = (rng.next() >> 11) as f64 / (1u64 << 53) as f64 * std::f64::consts::TAU
-                - std::f64::consts::PI;
+            let yaw = rng.random::<f64>() * std::f64::consts::TAU - std::f64::consts::PI;
             // Keep the TOML source in step, so that records of this scene replay.
             scene.source.push_str(&format!(
                 "\n[[robot]]\nmodel = \"youbot\"\nname = \"{name}\"\npose = [{:?}, {:?}, {:?}]\n",
@@ -101,19 +102,6 @@ impl Scene {
             });
         }
         Ok(scene)
-    }
-}
-
-/// SplitMix64: a tiny, well-known seeded generator, enough to shuffle a list.
-struct SplitMix64(u64);
-
-impl SplitMix64 {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
     }
 }
 

@@ -5,7 +5,8 @@
 //! touches or overlaps its closed square, so a laser hit on an obstacle's
 //! surface always lands in an occupied cell, and "free" means wholly free.
 
-use std::collections::VecDeque;
+use pathfinding::directed::bfs::bfs_reach;
+use simx_geometry::GridSize;
 
 use crate::model::Scene;
 use crate::shapes::{Shape, Vec2};
@@ -42,7 +43,12 @@ impl GridSpec {
 
     /// Number of cells.
     pub fn len(&self) -> usize {
-        self.cols * self.rows
+        self.size().len()
+    }
+
+    /// Columns and rows, for bounds checks and neighbours.
+    pub fn size(&self) -> GridSize {
+        GridSize::new(self.cols, self.rows)
     }
 
     /// True if the grid has no cells (never, for grids made by [`GridSpec::new`]).
@@ -57,7 +63,7 @@ impl GridSpec {
 
     /// Row-major index of `(col, row)`.
     pub fn index(&self, col: usize, row: usize) -> usize {
-        row * self.cols + col
+        self.size().index((col, row))
     }
 
     /// World centre of cell `(col, row)`, metres.
@@ -75,6 +81,23 @@ impl GridSpec {
         let col = axis_cell(p[0] - self.origin[0], self.resolution, self.cols)?;
         let row = axis_cell(p[1] - self.origin[1], self.resolution, self.rows)?;
         Some((col, row))
+    }
+
+    /// The columns and rows of the cells a box may overlap (the cells its
+    /// corners fall in, widened to whole cells, cut to the grid).
+    pub fn cells_overlapping(
+        &self,
+        b: &simx_geometry::Aabb,
+    ) -> (std::ops::Range<usize>, std::ops::Range<usize>) {
+        let first = |v: f64, o: f64| ((v - o) * self.resolution).floor().max(0.0) as usize;
+        let end = |v: f64, o: f64, n: usize| {
+            (((v - o) * self.resolution).ceil() as isize).clamp(0, n as isize) as usize
+        };
+        let c0 = first(b.min[0], self.origin[0]);
+        let r0 = first(b.min[1], self.origin[1]);
+        let c1 = end(b.max[0], self.origin[0], self.cols);
+        let r1 = end(b.max[1], self.origin[1], self.rows);
+        (c0..c1, r0..r1)
     }
 }
 
@@ -107,19 +130,9 @@ impl GroundTruth {
         let mut occupied = vec![false; spec.len()];
         let half = spec.cell_size() / 2.0;
         for shape in &shapes {
-            let (lo, hi) = shape.aabb();
-            let c0 = ((lo[0] - spec.origin[0]) * spec.resolution)
-                .floor()
-                .max(0.0) as usize;
-            let r0 = ((lo[1] - spec.origin[1]) * spec.resolution)
-                .floor()
-                .max(0.0) as usize;
-            let c1 = (((hi[0] - spec.origin[0]) * spec.resolution).ceil() as isize)
-                .clamp(0, spec.cols as isize) as usize;
-            let r1 = (((hi[1] - spec.origin[1]) * spec.resolution).ceil() as isize)
-                .clamp(0, spec.rows as isize) as usize;
-            for row in r0..r1.min(spec.rows) {
-                for col in c0..c1.min(spec.cols) {
+            let (cols, rows) = spec.cells_overlapping(&shape.bounding_box());
+            for row in rows {
+                for col in cols.clone() {
                     if shape.intersects_square(spec.cell_center(col, row), half) {
                         occupied[spec.index(col, row)] = true;
                     }
@@ -167,36 +180,24 @@ impl GroundTruth {
     }
 }
 
+/// The cells `allowed` and 4-connected to the cell of `start`, by a
+/// breadth-first search.
 fn flood(spec: &GridSpec, allowed: &[bool], start: Vec2) -> Vec<bool> {
     let mut seen = vec![false; spec.len()];
-    let Some((c, r)) = spec.cell_of(start) else {
+    let Some(first) = spec.cell_of(start) else {
         return seen;
     };
-    if !allowed[spec.index(c, r)] {
+    if !allowed[spec.index(first.0, first.1)] {
         return seen;
     }
-    let mut queue = VecDeque::from([(c, r)]);
-    seen[spec.index(c, r)] = true;
-    while let Some((c, r)) = queue.pop_front() {
-        let mut visit = |c: usize, r: usize| {
-            let i = spec.index(c, r);
-            if allowed[i] && !seen[i] {
-                seen[i] = true;
-                queue.push_back((c, r));
-            }
-        };
-        if c > 0 {
-            visit(c - 1, r);
-        }
-        if c + 1 < spec.cols {
-            visit(c + 1, r);
-        }
-        if r > 0 {
-            visit(c, r - 1);
-        }
-        if r + 1 < spec.rows {
-            visit(c, r + 1);
-        }
+    let size = spec.size();
+    let reached = bfs_reach(first, |&cell| {
+        size.neighbours4(cell)
+            .filter(|&n| allowed[size.index(n)])
+            .collect::<Vec<_>>()
+    });
+    for cell in reached {
+        seen[size.index(cell)] = true;
     }
     seen
 }

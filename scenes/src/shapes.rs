@@ -4,8 +4,10 @@
 //! rectangles along their segments, boxes are rectangles, baskets and tables
 //! are circles. Coordinates are world metres, angles radians.
 
+use simx_geometry::{bearing, dist, dot, norm, sub, Aabb, Frame, Rotation};
+
 /// A 2-D point or vector in metres.
-pub type Vec2 = [f64; 2];
+pub use simx_geometry::Vec2;
 
 /// A convex obstacle primitive in the plane.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -36,26 +38,25 @@ impl Shape {
         }
     }
 
-    /// Axis-aligned bounding box as (min, max), metres.
+    /// Axis-aligned bounding box as (min, max), metres (the server's
+    /// spatial grid takes these pairs).
     pub fn aabb(&self) -> (Vec2, Vec2) {
+        let b = self.bounding_box();
+        (b.min, b.max)
+    }
+
+    /// Axis-aligned bounding box, metres.
+    pub fn bounding_box(&self) -> Aabb {
         match *self {
             Shape::Rect {
                 center,
                 half_extents,
                 yaw,
-            } => {
-                let (s, c) = libm::sincos(yaw);
-                let ex = (c * half_extents[0]).abs() + (s * half_extents[1]).abs();
-                let ey = (s * half_extents[0]).abs() + (c * half_extents[1]).abs();
-                (
-                    [center[0] - ex, center[1] - ey],
-                    [center[0] + ex, center[1] + ey],
-                )
-            }
-            Shape::Circle { center, radius } => (
-                [center[0] - radius, center[1] - radius],
-                [center[0] + radius, center[1] + radius],
+            } => Aabb::around(
+                center,
+                Rotation::from_angle(yaw).aabb_half_extents(half_extents),
             ),
+            Shape::Circle { center, radius } => Aabb::around(center, [radius, radius]),
         }
     }
 
@@ -67,18 +68,14 @@ impl Shape {
                 half_extents,
                 yaw,
             } => {
-                let local = to_local(p, center, yaw);
+                let local = Frame::new(center, yaw).to_local(p);
                 let qx = local[0].abs() - half_extents[0];
                 let qy = local[1].abs() - half_extents[1];
                 let (ox, oy) = (qx.max(0.0), qy.max(0.0));
                 let outside = (ox * ox + oy * oy).sqrt();
                 outside + qx.max(qy).min(0.0)
             }
-            Shape::Circle { center, radius } => {
-                let dx = p[0] - center[0];
-                let dy = p[1] - center[1];
-                (dx * dx + dy * dy).sqrt() - radius
-            }
+            Shape::Circle { center, radius } => dist(p, center) - radius,
         }
     }
 
@@ -105,16 +102,15 @@ impl Shape {
                 yaw,
             } => {
                 // Separating axis test on the square's axes and the rectangle's axes.
-                let (s, co) = libm::sincos(yaw);
-                let d = [center[0] - c[0], center[1] - c[1]];
-                let ex = (co * half_extents[0]).abs() + (s * half_extents[1]).abs();
-                let ey = (s * half_extents[0]).abs() + (co * half_extents[1]).abs();
+                let rotation = Rotation::from_angle(yaw);
+                let d = sub(center, c);
+                let [ex, ey] = rotation.aabb_half_extents(half_extents);
                 if d[0].abs() > h + ex + EPS || d[1].abs() > h + ey + EPS {
                     return false;
                 }
-                let axes = [[co, s], [-s, co]];
+                let axes = [rotation.x_axis(), rotation.y_axis()];
                 for (k, axis) in axes.iter().enumerate() {
-                    let dist = (d[0] * axis[0] + d[1] * axis[1]).abs();
+                    let dist = dot(d, *axis).abs();
                     let square_r = h * (axis[0].abs() + axis[1].abs());
                     if dist > square_r + half_extents[k] + EPS {
                         return false;
@@ -129,26 +125,16 @@ impl Shape {
     /// extended by half the thickness at both ends so that the corners of a
     /// polyline close. `None` for a zero-length segment.
     pub fn thick_segment(a: Vec2, b: Vec2, thickness: f64) -> Option<Shape> {
-        let dx = b[0] - a[0];
-        let dy = b[1] - a[1];
-        let len = (dx * dx + dy * dy).sqrt();
+        let len = norm(sub(b, a));
         if len <= 0.0 || !len.is_finite() {
             return None;
         }
         Some(Shape::Rect {
             center: [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0],
             half_extents: [len / 2.0 + thickness / 2.0, thickness / 2.0],
-            yaw: libm::atan2(dy, dx),
+            yaw: bearing(a, b),
         })
     }
-}
-
-/// `p` expressed in the frame at `origin` rotated by `yaw`.
-pub fn to_local(p: Vec2, origin: Vec2, yaw: f64) -> Vec2 {
-    let (s, c) = libm::sincos(yaw);
-    let dx = p[0] - origin[0];
-    let dy = p[1] - origin[1];
-    [c * dx + s * dy, -s * dx + c * dy]
 }
 
 #[cfg(test)]
