@@ -31,18 +31,6 @@ pub enum ClientError {
         /// vrchk's explanation.
         explanation: String,
     },
-    /// An I/O failure writing outputs.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file.
-        path: String,
-        /// What the OS said.
-        #[source]
-        source: std::io::Error,
-    },
-    /// An invalid option or argument.
-    #[error("{0}")]
-    Invalid(String),
 }
 
 /// Result with the client's error type.

@@ -1,21 +1,15 @@
-//! simx client: talk to a simx server as MATLAB talked to V-REP, and run the
-//! thesis's exploration loop.
+//! simx client: talk to a simx server as MATLAB talked to V-REP.
 //!
-//! - [`remote`]: [`Simx`], a blocking client whose methods mirror `remApi`;
-//! - [`trs`]: the TRS helpers (`youbot_init`, `youbot_drive`, `youbot_hokuyo`, `vrchk`…);
-//! - [`mapping`], [`planning`]: the occupancy grid, inflation, polygon fill,
-//!   frontiers and the PRM, with MATLAB's semantics;
-//! - [`explore`]: the chapter 6 state machine and its scoring;
-//! - [`output`]: the files a run writes.
+//! - [`remote`]: [`Simx`], a blocking client whose methods mirror `remApi`,
+//!   with V-REP's outbox (calls that do not wait go out with the next one);
+//! - [`trs`]: the TRS toolbox helpers (`youbot_init`, `youbot_drive`,
+//!   `youbot_hokuyo`, `vrchk`…).
 //!
-//! This crate never depends on the server.
+//! This crate depends on the protocol only: never on the server, the scene
+//! loader or the thesis application (the `simx-explorer` crate).
 
 pub mod error;
-pub mod explore;
-pub mod mapping;
 mod outbox;
-pub mod output;
-pub mod planning;
 pub mod remote;
 pub mod trs;
 

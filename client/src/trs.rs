@@ -1,6 +1,8 @@
-//! The TRS toolbox helpers the thesis calls, ported with their behaviour
-//! (youbot-hokuyo.md §2, §3, §5, §6): `youbot_init`, `youbot_hokuyo_init`,
-//! `youbot_hokuyo`, `youbot_drive`, `vrchk`, `cleanup_vrep`.
+//! The TRS toolbox helpers the thesis calls, ported with their behaviour:
+//! `youbot_init`, `youbot_hokuyo_init`, `youbot_hokuyo`, `youbot_drive`,
+//! `vrchk` and `cleanup_vrep` (ULgRobotics/trs, `matlab/youbot_init.m`,
+//! `matlab/youbot_hokuyo_init.m`, `matlab/youbot_hokuyo.m`,
+//! `matlab/youbot_drive.m`, `matlab/vrchk.m`, `matlab/cleanup_vrep.m`).
 
 use simx_protocol::{OpMode, ReturnCode};
 

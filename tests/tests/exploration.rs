@@ -1,10 +1,10 @@
 //! The thesis loop end to end over TCP.
 
-use simx_client::explore::{coverage, explore, ground_truth, ExploreConfig};
+use simx_explorer::explore::{coverage, explore, ground_truth, ExploreConfig};
 use simx_scenes::GridSpec;
 use simx_tests::{connect, spawn_server};
 
-fn run(scene: &str, seed: u64) -> simx_client::explore::Exploration {
+fn run(scene: &str, seed: u64) -> simx_explorer::explore::Exploration {
     let server = spawn_server(scene);
     let mut simx = connect(&server, "explore");
     let mut cfg = ExploreConfig::thesis("youBot", seed);

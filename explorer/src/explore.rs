@@ -13,26 +13,37 @@ use std::time::Instant;
 
 use rand_chacha::rand_core::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use simx_protocol::OpMode;
+use simx_client::{ClientError, OpMode};
+use simx_geometry::{bearing, Frame, Rotation};
 use simx_scenes::{GridSpec, GroundTruth, Scene, Vec2};
 
-use crate::error::{ClientError, Result};
+use crate::error::{ExploreError, Result};
 use crate::mapping::{Cell, OccupancyGrid};
 // MATLAB's name for it, as in the thesis code.
 use crate::planning::dist as pdist;
 use crate::planning::{grid_frontiers, randi, thesis_candidates, thesis_mesh, Prm};
-use crate::remote::Simx;
-use crate::trs::{
+use simx_client::trs::{
     transform, vrchk, youbot_drive, youbot_hokuyo, youbot_hokuyo_init, youbot_init, YoubotHandles,
 };
+use simx_client::Simx;
 
-/// How targets are chosen.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// How targets are chosen (`simx-explore --frontier`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum FrontierRule {
-    /// The thesis's flattened-list rule on the 0.08 m meshgrid.
+    /// The thesis loop as written: the flattened-list rule on the 0.08 m meshgrid.
     Thesis,
-    /// 8-neighbour frontier cells in clusters, the path-nearest reachable one.
+    /// The fixed loop: 8-neighbour frontier clusters, the path-nearest reachable one.
     Grid,
+}
+
+impl FrontierRule {
+    /// The rule's name, as `--frontier` takes it and summaries give it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            FrontierRule::Thesis => "thesis",
+            FrontierRule::Grid => "grid",
+        }
+    }
 }
 
 /// The thesis's constants (the defaults) and the options around them.
@@ -327,11 +338,10 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
         .to_string();
     let (rc, robot_handle) = simx.get_object_handle(&cfg.robot, OpMode::OneshotWait);
     if !rc.is_ok() {
-        return Err(ClientError::Invalid(format!(
-            "no robot named {:?} in the scene {:?}",
-            cfg.robot,
-            simx.scene_name()
-        )));
+        return Err(ExploreError::UnknownRobot {
+            robot: cfg.robot.clone(),
+            scene: simx.scene_name().into(),
+        });
     }
     vrchk(
         simx.start_simulation(OpMode::OneshotWait),
@@ -416,7 +426,8 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
         if simx.get_connection_id() == -1 {
             return Err(ClientError::Disconnected(
                 simx.lost_reason().unwrap_or_else(|| "lost".into()),
-            ));
+            )
+            .into());
         }
         // Simulation time, seconds: the steps taken so far.
         let now = out.steps as f64 * dt;
@@ -596,7 +607,7 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
             // MATLAB: if path_stage <= path_stages - 2 (1-based), i.e. up to the second-to-last node.
             if path_stage + skip_last < path.len() {
                 let w = path[path_stage];
-                theta = libm::atan2(w[1] - pos[1], w[0] - pos[0]) + std::f64::consts::FRAC_PI_2;
+                theta = bearing(pos, w) + std::f64::consts::FRAC_PI_2;
                 stage = Stage::Rotate;
             } else {
                 stage = Stage::Scan;
@@ -625,7 +636,7 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
             pos = [p[0], p[1]];
             yaw = e[2];
             let w = path[path_stage];
-            theta = libm::atan2(w[1] - pos[1], w[0] - pos[0]) + std::f64::consts::FRAC_PI_2;
+            theta = bearing(pos, w) + std::f64::consts::FRAC_PI_2;
             rot_vel = angdiff(theta, yaw);
             let d = pdist(pos, w);
             let turn = if cfg.heading_check_abs {
@@ -681,9 +692,9 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
             match esc.next_direction(now, pos, yaw) {
                 Some(u) => {
                     // World direction to the body frame: forwBackVel is +y, leftRightVel +x.
-                    let (s, c) = libm::sincos(yaw);
-                    left_right_vel = ESCAPE_SPEED * (c * u[0] + s * u[1]);
-                    forw_back_vel = ESCAPE_SPEED * (-s * u[0] + c * u[1]);
+                    let body = Rotation::from_angle(yaw).apply_inverse(u);
+                    left_right_vel = ESCAPE_SPEED * body[0];
+                    forw_back_vel = ESCAPE_SPEED * body[1];
                     rot_vel = 0.0;
                 }
                 None => {
@@ -772,7 +783,8 @@ pub fn explore(simx: &mut Simx, cfg: &ExploreConfig) -> Result<Exploration> {
         if simx.get_connection_id() == -1 {
             return Err(ClientError::Disconnected(
                 simx.lost_reason().unwrap_or_else(|| "lost".into()),
-            ));
+            )
+            .into());
         }
         vrchk(rc, false, "simxSynchronousTrigger")?;
         out.steps += 1;
@@ -925,9 +937,7 @@ fn peer_poses(simx: &mut Simx, peers: &[i32]) -> Vec<[f64; 3]> {
 /// the laser's point quantisation).
 fn on_footprint(pose: [f64; 3], q: Vec2) -> bool {
     let half = simx_scenes::RobotModel::YouBot.footprint_half_extents();
-    let (s, c) = libm::sincos(pose[2]);
-    let (dx, dy) = (q[0] - pose[0], q[1] - pose[1]);
-    let (lx, ly) = (c * dx + s * dy, -s * dx + c * dy);
+    let [lx, ly] = Frame::new([pose[0], pose[1]], pose[2]).to_local(q);
     lx.abs() <= half[0] + 0.03 && ly.abs() <= half[1] + 0.03
 }
 
@@ -1037,8 +1047,7 @@ impl Escape {
             return self.away;
         }
         let b = ESCAPE_PROBES.get(self.probe - 1)?;
-        let (s, c) = libm::sincos(yaw);
-        Some([c * b[0] - s * b[1], s * b[0] + c * b[1]])
+        Some(Rotation::from_angle(yaw).apply(*b))
     }
 }
 

@@ -7,15 +7,15 @@ use std::path::Path;
 
 use simx_scenes::Vec2;
 
-use crate::error::{ClientError, Result};
+use crate::error::{ExploreError, Result};
 use crate::explore::TrajectoryPoint;
 use crate::mapping::{Cell, OccupancyGrid};
 use crate::planning::Prm;
 
 const SCALE: usize = 4;
 
-fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> ClientError + '_ {
-    move |source| ClientError::Io {
+fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> ExploreError + '_ {
+    move |source| ExploreError::Io {
         path: path.display().to_string(),
         source,
     }
@@ -103,13 +103,13 @@ impl Canvas {
         let mut enc = png::Encoder::new(BufWriter::new(file), self.w as u32, self.h as u32);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
-        let mut writer = enc.write_header().map_err(|e| ClientError::Io {
+        let mut writer = enc.write_header().map_err(|e| ExploreError::Io {
             path: path.display().to_string(),
             source: std::io::Error::other(e),
         })?;
         writer
             .write_image_data(&self.px)
-            .map_err(|e| ClientError::Io {
+            .map_err(|e| ExploreError::Io {
                 path: path.display().to_string(),
                 source: std::io::Error::other(e),
             })

@@ -1,0 +1,105 @@
+//! The command line of `simx-explore`: every flag, its default and its range.
+
+use std::path::PathBuf;
+
+use clap::Parser;
+use simx_explorer::explore::FrontierRule;
+
+/// Explore a scene as the 2018 thesis does (scan, frontier, PRM path, drive;
+/// repeat), against an embedded server or a running simx-server.
+#[derive(Debug, Parser)]
+#[command(
+    name = "simx-explore",
+    after_help = after_help(),
+    after_long_help = after_help(),
+)]
+pub struct Args {
+    /// Use a running simx-server instead of an embedded one.
+    #[arg(long, value_name = "ADDR:PORT")]
+    pub connect: Option<String>,
+    /// Built-in scene or TOML scene file.
+    #[arg(long, value_name = "NAME|FILE", default_value = simx_scenes::DEFAULT_SCENE)]
+    pub scene: String,
+    /// The robot to drive [default: the scene's first].
+    #[arg(long, value_name = "NAME")]
+    pub robot: Option<String>,
+    /// Explore with the scene's first N robots together, 1 to 64.
+    #[arg(long, value_name = "N", default_value_t = 1,
+          value_parser = clap::value_parser!(u16).range(1..=64))]
+    pub robots: u16,
+    /// Seed of the roadmaps, N + k for the k-th robot; the world keeps its scene's seed.
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub seed: u64,
+    /// Where map.png, map.pgm + map.yaml, trajectory.csv and summary.json go.
+    #[arg(long, value_name = "DIR", default_value = "out")]
+    pub out: PathBuf,
+    /// Give up after S simulated seconds.
+    #[arg(long, value_name = "S", default_value_t = 7200.0, value_parser = positive_seconds)]
+    pub max_sim_time: f64,
+    /// The thesis loop as written, or the fixed grid loop.
+    #[arg(long, value_enum, default_value_t = FrontierRule::Thesis)]
+    pub frontier: FrontierRule,
+    /// Also write one plot of map, roadmap and path per plan.
+    #[arg(long)]
+    pub plots: bool,
+    /// Print the summary as one JSON line on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// The embedded server records the run (simx-server --replay FILE checks it).
+    #[arg(long, value_name = "FILE", conflicts_with = "connect")]
+    pub record: Option<PathBuf>,
+}
+
+fn after_help() -> String {
+    format!(
+        "Exit codes: 0 the exploration ended by its own rule, 3 --max-sim-time ran out, \
+         2 any error (bad arguments, unknown robot, lost server).\n\nBuilt-in scenes: {}.",
+        simx_scenes::builtin_names()
+    )
+}
+
+/// A finite, positive number of seconds.
+fn positive_seconds(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(s) if s.is_finite() && s > 0.0 => Ok(s),
+        _ => Err(format!("{text:?} is not a positive number of seconds")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn the_declaration_is_consistent_and_keeps_the_defaults() {
+        Args::command().debug_assert();
+        let a = Args::try_parse_from(["simx-explore"]).unwrap();
+        assert_eq!(
+            (a.scene.as_str(), a.robots, a.seed, a.max_sim_time),
+            ("thesis_room", 1, 1, 7200.0)
+        );
+        assert_eq!(a.out, PathBuf::from("out"));
+        assert_eq!(a.frontier, FrontierRule::Thesis);
+        let a =
+            Args::try_parse_from(["simx-explore", "--frontier", "grid", "--robots", "3"]).unwrap();
+        assert_eq!((a.frontier, a.robots), (FrontierRule::Grid, 3));
+    }
+
+    #[test]
+    fn out_of_range_values_are_usage_errors() {
+        for bad in [
+            &["--robots", "0"][..],
+            &["--robots", "65"],
+            &["--max-sim-time", "0"],
+            &["--max-sim-time", "inf"],
+            &["--frontier", "spiral"],
+            &["--record", "r", "--connect", "127.0.0.1:1"],
+        ] {
+            let e =
+                Args::try_parse_from(std::iter::once("simx-explore").chain(bad.iter().copied()))
+                    .unwrap_err();
+            assert_eq!(e.exit_code(), 2, "{bad:?}: {e}");
+        }
+    }
+}
