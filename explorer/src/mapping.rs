@@ -2,14 +2,16 @@
 //! `inflate`, and a scanline polygon fill that replaces `inpolygon` on a mesh.
 //!
 //! The thesis only ever writes 0 (free) and 1 (occupied) with `setOccupancy`
-//! and reads the ternary `checkOccupancy`, so cells are stored as
-//! [`Cell::Unknown`], [`Cell::Free`] or [`Cell::Occupied`]. Under
-//! `inflate`'s rule (spread the maximum, skip unknown sources,
-//! algorithms.md §1.5) this means: occupied cells dilate over everything,
-//! unknown never grows, free changes nothing.
+//! and reads the ternary `checkOccupancy` (MATLAB's `robotics.OccupancyGrid`,
+//! Robotics System Toolbox R2018), so cells are stored as [`Cell::Unknown`],
+//! [`Cell::Free`] or [`Cell::Occupied`]. Under `inflate`'s rule (a grey-level
+//! dilation that spreads the maximum and skips unknown sources; MATLAB's
+//! `inflate` documentation for `occupancyMap`) this means: occupied cells
+//! dilate over everything, unknown never grows, free changes nothing.
 
+use simx_geometry::cells::disc_offsets;
+use simx_geometry::Vec2;
 pub use simx_scenes::GridSpec;
-use simx_scenes::Vec2;
 
 /// What `checkOccupancy` says of a cell.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -96,24 +98,15 @@ impl OccupancyGrid {
     pub fn inflated(&self, radius: f64) -> OccupancyGrid {
         let r = (radius * self.spec.resolution - 1e-9).ceil().max(0.0) as i64;
         let reach = r as f64 + 0.75;
-        let lim = reach * reach;
-        let disk: Vec<(i64, i64)> = (-r..=r)
-            .flat_map(|dy| (-r..=r).map(move |dx| (dx, dy)))
-            .filter(|(dx, dy)| ((dx * dx + dy * dy) as f64) <= lim)
-            .collect();
+        let disk = disc_offsets(r, reach * reach);
         let mut out = self.clone();
-        let (cols, rows) = (self.spec.cols as i64, self.spec.rows as i64);
-        for row in 0..rows {
-            for col in 0..cols {
-                if self.get(col as usize, row as usize) != Cell::Occupied {
-                    continue;
-                }
-                for (dx, dy) in &disk {
-                    let (c, rr) = (col + dx, row + dy);
-                    if c >= 0 && rr >= 0 && c < cols && rr < rows {
-                        out.set_cell(c as usize, rr as usize, Cell::Occupied);
-                    }
-                }
+        let size = self.spec.size();
+        for (i, cell) in self.cells.iter().enumerate() {
+            if *cell != Cell::Occupied {
+                continue;
+            }
+            for (x, y) in size.around(size.cell(i), &disk) {
+                out.set_cell(x, y, Cell::Occupied);
             }
         }
         out

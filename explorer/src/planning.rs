@@ -1,22 +1,32 @@
 //! Frontiers and the probabilistic roadmap.
 //!
-//! - [`thesis_candidates`]: the thesis's rule on the flattened meshgrid list
-//!   (algorithms.md §5): a free sample whose previous or next list neighbour
-//!   is unknown. It looks along y only and wraps between columns, as the thesis did.
+//! - [`thesis_candidates`]: the thesis's rule on the flattened list of a
+//!   MATLAB `meshgrid` (`[X(:) Y(:)]`, column-major): a free sample whose
+//!   previous or next list neighbour is unknown. It looks along y only and
+//!   wraps between columns, as the thesis did.
 //! - [`grid_frontiers`]: free cells with an unknown 8-neighbour, grouped in
-//!   8-connected clusters.
-//! - [`Prm`]: MATLAB's `robotics.PRM` semantics (algorithms.md §2): seeded
-//!   samples in free cells, edges within the connection distance whose
-//!   segment crosses only free cells, unknown treated as blocked, start and
-//!   goal linked to the nearest visible node, A* via `pathfinding`.
+//!   8-connected clusters (frontiers as in Yamauchi, "A frontier-based
+//!   approach for autonomous exploration", CIRA 1997).
+//! - [`Prm`]: the semantics of MATLAB's `robotics.PRM` and its `findpath`
+//!   (Robotics System Toolbox R2018): seeded samples in free cells, edges
+//!   within the connection distance whose segment crosses only free cells
+//!   (an exact grid traversal, Amanatides and Woo, "A fast voxel traversal
+//!   algorithm for ray tracing", Eurographics 1987), unknown treated as
+//!   blocked, start and goal linked to the nearest visible node, A* via
+//!   `pathfinding`.
 
+use pathfinding::undirected::connected_components::connected_components;
 use rand_chacha::rand_core::RngCore;
 use rand_chacha::ChaCha8Rng;
-use simx_scenes::Vec2;
+use simx_geometry::{dist, Vec2};
 
 use crate::mapping::{Cell, GridSpec, OccupancyGrid};
 
-/// A uniform number in [0, 1) from one RNG word.
+/// A uniform number in [0, 1) from one RNG word: its top 53 bits over 2⁵³.
+///
+/// These are the bits `rand`'s `StandardUniform` gives for an `f64`, kept
+/// written out with [`randi`] because the exploration digests pin every
+/// draw: `rand`'s `random_range` maps words to integers differently.
 pub fn unit(rng: &mut ChaCha8Rng) -> f64 {
     (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
 }
@@ -64,52 +74,38 @@ pub fn thesis_candidates(map: &OccupancyGrid, mesh: &[Vec2]) -> Vec<Vec2> {
 }
 
 /// Free cells with at least one unknown 8-neighbour, in 8-connected clusters
-/// of at least `min_cluster` cells, each cluster sorted by cell index.
+/// of at least `min_cluster` cells, each cluster sorted by cell index, the
+/// clusters by their first cell.
 pub fn grid_frontiers(map: &OccupancyGrid, min_cluster: usize) -> Vec<Vec<(usize, usize)>> {
-    let spec = map.spec;
-    let (cols, rows) = (spec.cols as i64, spec.rows as i64);
-    let neighbours = |c: i64, r: i64| {
-        (-1..=1)
-            .flat_map(move |dy| (-1..=1).map(move |dx| (c + dx, r + dy)))
-            .filter(move |(x, y)| {
-                (*x, *y) != (c, r) && *x >= 0 && *y >= 0 && *x < cols && *y < rows
-            })
-    };
-    let mut is_frontier = vec![false; spec.len()];
-    for r in 0..rows {
-        for c in 0..cols {
-            if map.get(c as usize, r as usize) == Cell::Free
-                && neighbours(c, r).any(|(x, y)| map.get(x as usize, y as usize) == Cell::Unknown)
-            {
-                is_frontier[spec.index(c as usize, r as usize)] = true;
-            }
-        }
-    }
-    let mut seen = vec![false; spec.len()];
-    let mut clusters = Vec::new();
-    for start in 0..spec.len() {
-        if !is_frontier[start] || seen[start] {
-            continue;
-        }
-        let mut cluster = Vec::new();
-        let mut stack = vec![start];
-        seen[start] = true;
-        while let Some(i) = stack.pop() {
-            let (c, r) = ((i % spec.cols) as i64, (i / spec.cols) as i64);
-            cluster.push((c as usize, r as usize));
-            for (x, y) in neighbours(c, r) {
-                let j = spec.index(x as usize, y as usize);
-                if is_frontier[j] && !seen[j] {
-                    seen[j] = true;
-                    stack.push(j);
-                }
-            }
-        }
-        if cluster.len() >= min_cluster {
-            cluster.sort_by_key(|(c, r)| (*r, *c));
-            clusters.push(cluster);
-        }
-    }
+    let size = map.spec.size();
+    let is_frontier: Vec<bool> = (0..size.len())
+        .map(|i| {
+            let (c, r) = size.cell(i);
+            map.get(c, r) == Cell::Free
+                && size
+                    .neighbours8((c, r))
+                    .any(|(x, y)| map.get(x, y) == Cell::Unknown)
+        })
+        .collect();
+    let frontier: Vec<(usize, usize)> = (0..size.len())
+        .filter(|&i| is_frontier[i])
+        .map(|i| size.cell(i))
+        .collect();
+    let components = connected_components(&frontier, |&cell| {
+        size.neighbours8(cell)
+            .filter(|&n| is_frontier[size.index(n)])
+            .collect::<Vec<_>>()
+    });
+    let mut clusters: Vec<Vec<(usize, usize)>> = components
+        .into_iter()
+        .filter(|set| set.len() >= min_cluster)
+        .map(|set| {
+            let mut cluster: Vec<_> = set.into_iter().collect();
+            cluster.sort_by_key(|&(c, r)| (r, c));
+            cluster
+        })
+        .collect();
+    clusters.sort_by_key(|cluster| (cluster[0].1, cluster[0].0));
     clusters
 }
 
@@ -117,6 +113,7 @@ pub fn grid_frontiers(map: &OccupancyGrid, min_cluster: usize) -> Vec<Vec<(usize
 /// traversal; passing through a corner checks both neighbours).
 pub fn segment_free(map: &OccupancyGrid, a: Vec2, b: Vec2) -> bool {
     let spec = map.spec;
+    let size = spec.size();
     let (Some((mut c, mut r)), Some((c1, r1))) = (spec.cell_of(a), spec.cell_of(b)) else {
         return false;
     };
@@ -161,9 +158,9 @@ pub fn segment_free(map: &OccupancyGrid, a: Vec2, b: Vec2) -> bool {
         if (t_max_x - t_max_y).abs() < 1e-12 {
             // Through a corner: both side cells count.
             let (xc, yr) = (nc + step_c, nr + step_r);
-            if !in_grid(&spec, xc, nr)
+            if !size.contains(xc, nr)
                 || !free(xc as usize, r)
-                || !in_grid(&spec, nc, yr)
+                || !size.contains(nc, yr)
                 || !free(c, yr as usize)
             {
                 return false;
@@ -174,14 +171,14 @@ pub fn segment_free(map: &OccupancyGrid, a: Vec2, b: Vec2) -> bool {
             t_max_y += t_dy;
         } else if t_max_x < t_max_y {
             let xc = nc + step_c;
-            if !in_grid(&spec, xc, nr) {
+            if !size.contains(xc, nr) {
                 return false;
             }
             c = xc as usize;
             t_max_x += t_dx;
         } else {
             let yr = nr + step_r;
-            if !in_grid(&spec, nc, yr) {
+            if !size.contains(nc, yr) {
                 return false;
             }
             r = yr as usize;
@@ -192,10 +189,6 @@ pub fn segment_free(map: &OccupancyGrid, a: Vec2, b: Vec2) -> bool {
         }
     }
     (c, r) == (c1, r1)
-}
-
-fn in_grid(spec: &GridSpec, c: i64, r: i64) -> bool {
-    c >= 0 && r >= 0 && (c as usize) < spec.cols && (r as usize) < spec.rows
 }
 
 /// Why `findpath` could not run.
@@ -215,12 +208,6 @@ pub struct Prm {
     /// Undirected edges as node index pairs.
     pub edges: Vec<(usize, usize)>,
     adjacency: Vec<Vec<(usize, u64)>>,
-}
-
-/// Euclidean distance between two points, metres.
-pub(crate) fn dist(a: Vec2, b: Vec2) -> f64 {
-    let (dx, dy) = (a[0] - b[0], a[1] - b[1]);
-    (dx * dx + dy * dy).sqrt()
 }
 
 /// Edge costs for A*: Euclidean length in micrometres.

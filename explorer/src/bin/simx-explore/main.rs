@@ -6,6 +6,7 @@
 //! error (clap's usage errors exit 2 too).
 
 mod args;
+mod progress;
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -13,13 +14,16 @@ use std::time::{Duration, Instant};
 use anyhow::{bail, Context};
 use clap::Parser;
 use simx_client::Simx;
-use simx_explorer::explore::{explore, ground_truth, Exploration, ExploreConfig, FrontierRule};
+use simx_explorer::explore::{
+    explore_observed, ground_truth, Exploration, ExploreConfig, FrontierRule, Observer,
+};
 use simx_explorer::output::{merge_maps, write_map_png, write_ros_map, write_trajectory};
 use simx_explorer::summary::{Run, Summary};
 use simx_scenes::{GridSpec, Scene};
 use simx_server::{EmbeddedServer, Pacing, ServerConfig};
 
 use crate::args::Args;
+use crate::progress::ProgressLine;
 
 fn main() {
     let args = Args::parse();
@@ -130,7 +134,6 @@ fn config(a: &Args, scene: &Scene, robot: &str, k: usize, spec: GridSpec) -> Exp
     cfg.follow_to_goal = a.frontier == FrontierRule::Grid;
     cfg.max_sim_time = a.max_sim_time;
     cfg.grid = spec;
-    cfg.progress = k == 0;
     cfg.truth = ground_truth(scene, robot, spec);
     if a.plots {
         cfg.plot_dir = Some(if a.robots > 1 {
@@ -156,6 +159,12 @@ fn explore_all(
         .map(|(k, robot)| {
             let cfg = config(a, scene, robot, k, spec);
             let addr = addr.to_string();
+            // The first robot's progress is shown on stderr.
+            let mut observer: Box<dyn Observer + Send> = if k == 0 {
+                Box::new(ProgressLine::on_stderr())
+            } else {
+                Box::new(())
+            };
             std::thread::spawn(move || -> anyhow::Result<Exploration> {
                 let mut simx = Simx::start(
                     &addr,
@@ -164,7 +173,7 @@ fn explore_all(
                     &format!("simx-explore {}", cfg.robot),
                 )
                 .context("connecting to the server")?;
-                let out = explore(&mut simx, &cfg)
+                let out = explore_observed(&mut simx, &cfg, observer.as_mut())
                     .with_context(|| format!("exploring with {}", cfg.robot))?;
                 simx.finish();
                 Ok(out)
