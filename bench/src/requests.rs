@@ -1,12 +1,15 @@
 //! `requests`: the largest requests of each kind, while another client pings.
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use anyhow::bail;
 use serde_json::json;
 use simx_client::Simx;
-use simx_protocol::ReturnCode;
+use simx_protocol::{
+    Call, Command, ReturnCode, WireMode, MAX_COMMANDS_PER_REQUEST as MAX, MAX_NAME_LEN,
+};
 use simx_server::world::HOKUYO_SIGNAL;
 
 use crate::args::RequestsArgs;
@@ -44,22 +47,19 @@ fn raw_request(
     }
 }
 
-/// The largest requests of several kinds, each answered while another
-/// client pings the server: what one client can make the others wait.
-/// `simx-bench requests`.
-pub fn requests_bench(a: &RequestsArgs) -> anyhow::Result<serde_json::Value> {
-    use simx_protocol::{Call, Command, WireMode, MAX_COMMANDS_PER_REQUEST as MAX, MAX_NAME_LEN};
-    use std::sync::atomic::{AtomicBool, Ordering};
-    let server = sync_server(Arc::new(simx_scenes::load(&a.scene.scene)?), |_| {})?;
-    let addr = server.addr().to_string();
-    let mut s = raw_connect(&addr)?;
-    fn once(call: Call) -> Command {
-        Command {
-            call,
-            mode: WireMode::Once,
-        }
+/// A kind of call, and how to make the `k`-th of a request of them.
+type Kind = (&'static str, Box<dyn Fn(usize) -> Command>);
+
+fn once(call: Call) -> Command {
+    Command {
+        call,
+        mode: WireMode::Once,
     }
-    // One step with the lasers on, so that scans exist to read.
+}
+
+/// Start the world, with the lasers on, and take one step, so that scans
+/// exist to read; returns the handle of `youBot`.
+fn start_world(s: &mut std::net::TcpStream, scene: &str) -> anyhow::Result<i32> {
     let start = [
         Call::SetIntegerSignal {
             name: HOKUYO_SIGNAL.into(),
@@ -69,23 +69,20 @@ pub fn requests_bench(a: &RequestsArgs) -> anyhow::Result<serde_json::Value> {
         Call::StartSimulation,
         Call::SynchronousTrigger,
     ];
-    raw_request(&mut s, 1, start.into_iter().map(once).collect())?;
-    let robot = match raw_request(
-        &mut s,
-        2,
-        vec![once(Call::GetObjectHandle {
-            name: "youBot".into(),
-        })],
-    )?
-    .results
-    .first()
-    {
-        Some(simx_protocol::CallResult::Ok(simx_protocol::Value::Handle(h))) => *h,
-        other => bail!("the scene {:?} has no youBot: {other:?}", a.scene.scene),
-    };
+    raw_request(s, 1, start.into_iter().map(once).collect())?;
+    let handle = once(Call::GetObjectHandle {
+        name: "youBot".into(),
+    });
+    match raw_request(s, 2, vec![handle])?.results.first() {
+        Some(simx_protocol::CallResult::Ok(simx_protocol::Value::Handle(h))) => Ok(*h),
+        other => bail!("the scene {scene:?} has no youBot: {other:?}"),
+    }
+}
+
+/// The kinds of call timed, on `robot`.
+fn kinds(robot: i32) -> Vec<Kind> {
     let long = |k: usize| format!("{}{k:05}", "n".repeat(MAX_NAME_LEN - 5));
-    type Kind = (&'static str, Box<dyn Fn(usize) -> Command>);
-    let kinds: Vec<Kind> = vec![
+    vec![
         ("ping", Box::new(|_| once(Call::Ping))),
         (
             "get_object_position",
@@ -120,44 +117,70 @@ pub fn requests_bench(a: &RequestsArgs) -> anyhow::Result<serde_json::Value> {
                 mode: WireMode::Stream,
             }),
         ),
-    ];
+    ]
+}
 
-    let stop = Arc::new(AtomicBool::new(false));
-    let pinger = {
-        let (stop, addr) = (stop.clone(), addr.clone());
-        std::thread::spawn(move || -> anyhow::Result<Vec<f64>> {
-            let mut simx = Simx::start(&addr, false, Duration::from_secs(60), "pinger")?;
-            let mut waits = Vec::new();
-            while !stop.load(Ordering::Relaxed) {
-                let t = Instant::now();
-                let (rc, _) = simx.get_ping_time();
-                if rc != ReturnCode::OK {
-                    bail!("the pinger's ping failed: {rc:?}");
-                }
-                waits.push(t.elapsed().as_secs_f64());
+/// A client that pings the server until `stop`; returns how long each ping waited.
+fn spawn_pinger(
+    addr: String,
+    stop: Arc<AtomicBool>,
+) -> std::thread::JoinHandle<anyhow::Result<Vec<f64>>> {
+    std::thread::spawn(move || -> anyhow::Result<Vec<f64>> {
+        let mut simx = Simx::start(&addr, false, Duration::from_secs(60), "pinger")?;
+        let mut waits = Vec::new();
+        while !stop.load(Ordering::Relaxed) {
+            let t = Instant::now();
+            let (rc, _) = simx.get_ping_time();
+            if rc != ReturnCode::OK {
+                bail!("the pinger's ping failed: {rc:?}");
             }
-            simx.finish();
-            Ok(waits)
-        })
-    };
+            waits.push(t.elapsed().as_secs_f64());
+        }
+        simx.finish();
+        Ok(waits)
+    })
+}
+
+/// `repeats` requests of `MAX` calls of one kind, each on a new connection
+/// (so streams start from none); returns (median, longest) in milliseconds.
+fn time_kind(
+    addr: &str,
+    seq: &mut u64,
+    (name, make): &Kind,
+    repeats: usize,
+) -> anyhow::Result<(f64, f64)> {
+    let mut times = Vec::new();
+    for _ in 0..repeats {
+        let mut s = raw_connect(addr)?;
+        *seq += 1;
+        let commands: Vec<Command> = (0..MAX).map(make).collect();
+        let t = Instant::now();
+        let reply = raw_request(&mut s, *seq, commands)?;
+        times.push(t.elapsed().as_secs_f64());
+        if reply.results.len() != MAX {
+            bail!("{name}: {} results for {MAX} calls", reply.results.len());
+        }
+    }
+    let max_ms = times.iter().copied().fold(0.0, f64::max) * 1e3;
+    Ok((median_us(times) / 1e3, max_ms))
+}
+
+/// `simx-bench requests`: the largest requests of several kinds, each
+/// answered while another client pings the server: what one client can
+/// make the others wait.
+pub fn requests_bench(a: &RequestsArgs) -> anyhow::Result<serde_json::Value> {
+    let server = sync_server(Arc::new(simx_scenes::load(&a.scene.scene)?), |_| {})?;
+    let addr = server.addr().to_string();
+    // Kept open to the end: the connection that started the world.
+    let mut control = raw_connect(&addr)?;
+    let robot = start_world(&mut control, &a.scene.scene)?;
+    let stop = Arc::new(AtomicBool::new(false));
+    let pinger = spawn_pinger(addr.clone(), stop.clone());
     let mut seq = 2;
     let mut figures = Vec::new();
-    for (name, make) in &kinds {
-        let mut times = Vec::new();
-        for _ in 0..a.repeats {
-            // A new connection each time, so streams start from none.
-            let mut s = raw_connect(&addr)?;
-            seq += 1;
-            let commands: Vec<Command> = (0..MAX).map(make).collect();
-            let t = Instant::now();
-            let reply = raw_request(&mut s, seq, commands)?;
-            times.push(t.elapsed().as_secs_f64());
-            if reply.results.len() != MAX {
-                bail!("{name}: {} results for {MAX} calls", reply.results.len());
-            }
-        }
-        let max_ms = times.iter().copied().fold(0.0, f64::max) * 1e3;
-        let median_ms = median_us(times) / 1e3;
+    for kind in &kinds(robot) {
+        let (median_ms, max_ms) = time_kind(&addr, &mut seq, kind, a.repeats)?;
+        let name = kind.0;
         eprintln!("requests: {MAX} x {name}: median {median_ms:.2} ms, at most {max_ms:.2} ms");
         figures.push(json!({"kind": name, "median_ms": median_ms, "max_ms": max_ms}));
     }
@@ -165,6 +188,7 @@ pub fn requests_bench(a: &RequestsArgs) -> anyhow::Result<serde_json::Value> {
     let waits = pinger
         .join()
         .map_err(|_| anyhow::anyhow!("the pinger panicked"))??;
+    drop(control);
     server.stop()?;
     let ping_max_ms = waits.iter().copied().fold(0.0, f64::max) * 1e3;
     let ping_median_us = median_us(waits.clone());

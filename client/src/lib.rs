@@ -9,6 +9,7 @@
 //! loader or the thesis application (the `simx-explorer` crate).
 
 pub mod error;
+mod link;
 mod outbox;
 pub mod remote;
 pub mod trs;

@@ -194,3 +194,112 @@ fn team_truth(
 fn hex(digest: u64) -> String {
     format!("{digest:016x}")
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::explore::FinishReason;
+
+    fn exploration(spec: GridSpec) -> Exploration {
+        Exploration {
+            map: OccupancyGrid::new(spec),
+            finished: FinishReason::NoCandidates,
+            sim_time_s: 10.0,
+            wall_time_s: 0.5,
+            steps: 200,
+            scans: 1,
+            plans: 2,
+            path_length_m: 1.5,
+            collisions: 0,
+            stalls: 0,
+            escapes: 1,
+            trajectory: Vec::new(),
+            coverage_curve: vec![(5.0, 0.5), (10.0, 0.95)],
+            world_digest: 0xabc,
+        }
+    }
+
+    /// The keys of a JSON object's top level, in the order written.
+    fn keys(json: &str) -> Vec<String> {
+        let v: serde_json::Value = serde_json::from_str(json).unwrap();
+        let mut found: Vec<(usize, String)> = v
+            .as_object()
+            .unwrap()
+            .keys()
+            .map(|k| (json.find(&format!("\"{k}\":")).unwrap(), k.clone()))
+            .collect();
+        found.sort();
+        found.into_iter().map(|(_, k)| k).collect()
+    }
+
+    #[test]
+    fn the_summary_keeps_its_field_names_and_order() {
+        let scene = simx_scenes::builtin("empty_room").unwrap();
+        let spec = GridSpec::thesis();
+        let robots = vec![("youBot".to_string(), exploration(spec))];
+        let merged = OccupancyGrid::new(spec);
+        let summary = Summary::new(Run {
+            scene: &scene,
+            seed: 3,
+            frontier: FrontierRule::Grid,
+            spec,
+            robots: &robots,
+            merged: &merged,
+            wall_time_s: 0.5,
+        });
+        let robot = serde_json::to_string(&summary.robots[0]).unwrap();
+        let mut top = summary.clone();
+        top.robots.clear(); // so that each key is found once
+        let json = serde_json::to_string(&top).unwrap();
+        assert_eq!(
+            keys(&json),
+            [
+                "collisions",
+                "coverage",
+                "escapes",
+                "finished_reason",
+                "frontier",
+                "map_digest",
+                "map_error",
+                "path_length_m",
+                "plans",
+                "real_time_factor",
+                "robots",
+                "scans",
+                "scene",
+                "seed",
+                "sim_time_s",
+                "stalls",
+                "steps",
+                "t90_s",
+                "t99_s",
+                "wall_time_s",
+                "world_digest",
+            ]
+        );
+        assert_eq!(
+            keys(&robot),
+            [
+                "collisions",
+                "coverage",
+                "escapes",
+                "finished_reason",
+                "map_digest",
+                "path_length_m",
+                "plans",
+                "robot",
+                "scans",
+                "sim_time_s",
+                "stalls",
+                "steps",
+            ]
+        );
+        assert!(json.contains("\"frontier\":\"grid\"") && json.contains("\"t99_s\":null"));
+        assert_eq!(
+            (summary.t90_s, summary.real_time_factor),
+            (Some(10.0), 20.0)
+        );
+        assert_eq!(summary.world_digest, "0000000000000abc");
+        assert!(summary.finished());
+    }
+}

@@ -148,87 +148,125 @@ pub fn parse_scene(text: &str, file: &str) -> Result<Scene, SceneError> {
         }
     })?;
     let ctx = Ctx { file, text };
-
-    let world_span = raw.world.span();
-    let world = raw.world.into_inner();
-    ctx.finite(&world_span, "world.min", &world.min)?;
-    ctx.finite(&world_span, "world.max", &world.max)?;
-    if world.max[0] <= world.min[0] || world.max[1] <= world.min[1] {
-        return Err(ctx.err(
-            world_span,
-            "world.max must be greater than world.min on both axes",
-        ));
-    }
-    let bounds = Bounds {
-        min: world.min,
-        max: world.max,
+    let (bounds, time_step, seed) = ctx.world(raw.world)?;
+    let laser = match raw.laser {
+        Some(l) => ctx.laser(l)?,
+        None => LaserConfig::default(),
     };
-    let time_step = world.time_step.unwrap_or(DEFAULT_TIME_STEP);
-    if !(time_step.is_finite() && time_step > 0.0 && time_step <= 1.0) {
-        return Err(ctx.err(
-            world_span,
-            format!("world.time_step must be in (0, 1] seconds (got {time_step})"),
-        ));
+    let mut obstacles = Vec::new();
+    for (i, w) in raw.walls.into_iter().enumerate() {
+        obstacles.push(ctx.wall(i, w)?);
+    }
+    for (i, b) in raw.boxes.into_iter().enumerate() {
+        obstacles.push(ctx.cuboid(i, b)?);
+    }
+    for (i, c) in raw.cylinders.into_iter().enumerate() {
+        obstacles.push(ctx.cylinder(i, c)?);
+    }
+    let mut robots: Vec<RobotSpec> = Vec::new();
+    for r in raw.robots {
+        let robot = ctx.robot(r, &bounds, &obstacles, &robots)?;
+        robots.push(robot);
+    }
+    Ok(Scene {
+        name: raw
+            .name
+            .unwrap_or_else(|| file.trim_end_matches(".toml").to_string()),
+        description: raw.description,
+        bounds,
+        time_step,
+        seed,
+        laser,
+        obstacles,
+        robots,
+        source: text.to_string(),
+    })
+}
+
+impl Ctx<'_> {
+    /// An error at `span` unless `ok`.
+    fn check(
+        &self,
+        ok: bool,
+        span: &Range<usize>,
+        message: impl FnOnce() -> String,
+    ) -> Result<(), SceneError> {
+        if ok {
+            Ok(())
+        } else {
+            Err(self.err(span.clone(), message()))
+        }
     }
 
-    let mut laser = LaserConfig::default();
-    if let Some(l) = raw.laser {
-        let span = l.span();
-        let l = l.into_inner();
+    /// `[world]`: the bounds, the time step and the seed.
+    fn world(&self, world: Spanned<RawWorld>) -> Result<(Bounds, f64, u64), SceneError> {
+        let span = world.span();
+        let world = world.into_inner();
+        self.finite(&span, "world.min", &world.min)?;
+        self.finite(&span, "world.max", &world.max)?;
+        self.check(
+            world.max[0] > world.min[0] && world.max[1] > world.min[1],
+            &span,
+            || "world.max must be greater than world.min on both axes".into(),
+        )?;
+        let time_step = world.time_step.unwrap_or(DEFAULT_TIME_STEP);
+        self.check(
+            time_step.is_finite() && time_step > 0.0 && time_step <= 1.0,
+            &span,
+            || format!("world.time_step must be in (0, 1] seconds (got {time_step})"),
+        )?;
+        let bounds = Bounds::new(world.min, world.max);
+        Ok((bounds, time_step, world.seed.unwrap_or(0)))
+    }
+
+    /// `[laser]`: the defaults, with what the scene sets.
+    fn laser(&self, laser: Spanned<RawLaser>) -> Result<LaserConfig, SceneError> {
+        let span = laser.span();
+        let l = laser.into_inner();
+        let mut laser = LaserConfig::default();
         if let Some(b) = l.beams {
-            if b < 2 || b % 2 != 0 || b > 100_000 {
-                return Err(ctx.err(
-                    span,
-                    format!("laser.beams must be an even number from 2 to 100000 (got {b})"),
-                ));
-            }
+            self.check((2..=100_000).contains(&b) && b % 2 == 0, &span, || {
+                format!("laser.beams must be an even number from 2 to 100000 (got {b})")
+            })?;
             laser.beams = b;
         }
         if let Some(f) = l.field_of_view_deg {
-            if !(f.is_finite() && f > 0.0 && f < 360.0) {
-                return Err(ctx.err(
-                    span,
-                    format!("laser.field_of_view_deg must be in (0, 360) (got {f})"),
-                ));
-            }
+            self.check(f.is_finite() && f > 0.0 && f < 360.0, &span, || {
+                format!("laser.field_of_view_deg must be in (0, 360) (got {f})")
+            })?;
             laser.field_of_view = f.to_radians();
         }
         if let Some(r) = l.range {
-            if !(r.is_finite() && r > 0.04 && r <= 1000.0) {
-                return Err(ctx.err(
-                    span,
-                    format!("laser.range must be in (0.04, 1000] metres (got {r})"),
-                ));
-            }
+            self.check(r.is_finite() && r > 0.04 && r <= 1000.0, &span, || {
+                format!("laser.range must be in (0.04, 1000] metres (got {r})")
+            })?;
             laser.range = r;
         }
         laser.noise = l.noise.unwrap_or(false);
+        Ok(laser)
     }
 
-    let mut obstacles = Vec::new();
-    for (i, w) in raw.walls.into_iter().enumerate() {
-        let span = w.span();
-        let w = w.into_inner();
+    /// The `i`-th `[[wall]]`: one thick segment per pair of points.
+    fn wall(&self, i: usize, wall: Spanned<RawWall>) -> Result<Obstacle, SceneError> {
+        let span = wall.span();
+        let w = wall.into_inner();
         let thickness = w.thickness.unwrap_or(DEFAULT_WALL_THICKNESS);
-        ctx.finite(&span, "wall thickness", &[thickness])?;
-        if thickness <= 0.0 {
-            return Err(ctx.err(
-                span,
-                format!("wall thickness must be positive (got {thickness})"),
-            ));
-        }
-        if w.points.len() < 2 {
-            return Err(ctx.err(span, "a wall needs at least two points"));
-        }
+        self.finite(&span, "wall thickness", &[thickness])?;
+        self.check(thickness > 0.0, &span, || {
+            format!("wall thickness must be positive (got {thickness})")
+        })?;
+        self.check(w.points.len() >= 2, &span, || {
+            "a wall needs at least two points".into()
+        })?;
         let mut shapes = Vec::new();
         for (k, pair) in w.points.windows(2).enumerate() {
-            ctx.finite(
+            self.finite(
                 &span,
                 "wall point",
                 &[pair[0][0], pair[0][1], pair[1][0], pair[1][1]],
             )?;
             let shape = Shape::thick_segment(pair[0], pair[1], thickness).ok_or_else(|| {
-                ctx.err(
+                self.err(
                     span.clone(),
                     format!(
                         "wall segment {} has zero length (points {} and {} coincide)",
@@ -240,78 +278,82 @@ pub fn parse_scene(text: &str, file: &str) -> Result<Scene, SceneError> {
             })?;
             shapes.push(shape);
         }
-        obstacles.push(Obstacle {
+        Ok(Obstacle {
             name: w.name.unwrap_or_else(|| format!("Wall{}", i + 1)),
             kind: ObstacleKind::Wall,
             shapes,
-        });
-    }
-    for (i, b) in raw.boxes.into_iter().enumerate() {
-        let span = b.span();
-        let b = b.into_inner();
-        ctx.finite(&span, "box center", &b.center)?;
-        ctx.finite(&span, "box size", &b.size)?;
-        ctx.finite(&span, "box yaw", &[b.yaw])?;
-        if b.size[0] <= 0.0 || b.size[1] <= 0.0 {
-            return Err(ctx.err(
-                span,
-                format!("box size must be positive (got {:?})", b.size),
-            ));
-        }
-        obstacles.push(Obstacle {
-            name: b.name.unwrap_or_else(|| format!("Cuboid{}", i + 1)),
-            kind: ObstacleKind::Box,
-            shapes: vec![Shape::Rect {
-                center: b.center,
-                half_extents: [b.size[0] / 2.0, b.size[1] / 2.0],
-                yaw: b.yaw,
-            }],
-        });
-    }
-    for (i, c) in raw.cylinders.into_iter().enumerate() {
-        let span = c.span();
-        let c = c.into_inner();
-        ctx.finite(&span, "cylinder center", &c.center)?;
-        ctx.finite(&span, "cylinder radius", &[c.radius])?;
-        if c.radius <= 0.0 {
-            return Err(ctx.err(
-                span,
-                format!("cylinder radius must be positive (got {})", c.radius),
-            ));
-        }
-        obstacles.push(Obstacle {
-            name: c.name.unwrap_or_else(|| format!("Cylinder{}", i + 1)),
-            kind: ObstacleKind::Cylinder,
-            shapes: vec![Shape::Circle {
-                center: c.center,
-                radius: c.radius,
-            }],
-        });
+        })
     }
 
-    let mut robots: Vec<RobotSpec> = Vec::new();
-    for r in raw.robots {
-        let span = r.span();
-        let r = r.into_inner();
+    /// The `i`-th `[[box]]`.
+    fn cuboid(&self, i: usize, cuboid: Spanned<RawBox>) -> Result<Obstacle, SceneError> {
+        let span = cuboid.span();
+        let b = cuboid.into_inner();
+        self.finite(&span, "box center", &b.center)?;
+        self.finite(&span, "box size", &b.size)?;
+        self.finite(&span, "box yaw", &[b.yaw])?;
+        self.check(b.size[0] > 0.0 && b.size[1] > 0.0, &span, || {
+            format!("box size must be positive (got {:?})", b.size)
+        })?;
+        let shape = Shape::Rect {
+            center: b.center,
+            half_extents: [b.size[0] / 2.0, b.size[1] / 2.0],
+            yaw: b.yaw,
+        };
+        Ok(obstacle(b.name, "Cuboid", i, ObstacleKind::Box, shape))
+    }
+
+    /// The `i`-th `[[cylinder]]`.
+    fn cylinder(&self, i: usize, cylinder: Spanned<RawCylinder>) -> Result<Obstacle, SceneError> {
+        let span = cylinder.span();
+        let c = cylinder.into_inner();
+        self.finite(&span, "cylinder center", &c.center)?;
+        self.finite(&span, "cylinder radius", &[c.radius])?;
+        self.check(c.radius > 0.0, &span, || {
+            format!("cylinder radius must be positive (got {})", c.radius)
+        })?;
+        let shape = Shape::Circle {
+            center: c.center,
+            radius: c.radius,
+        };
+        Ok(obstacle(
+            c.name,
+            "Cylinder",
+            i,
+            ObstacleKind::Cylinder,
+            shape,
+        ))
+    }
+
+    /// A `[[robot]]`: a known model, a name of its own, inside the bounds,
+    /// clear of every obstacle and of the robots before it.
+    fn robot(
+        &self,
+        robot: Spanned<RawRobot>,
+        bounds: &Bounds,
+        obstacles: &[Obstacle],
+        earlier: &[RobotSpec],
+    ) -> Result<RobotSpec, SceneError> {
+        let span = robot.span();
+        let r = robot.into_inner();
         let model = match r.model.as_str() {
             "youbot" => RobotModel::YouBot,
             other => {
-                return Err(ctx.err(
+                return Err(self.err(
                     span,
                     format!("unknown robot model {other:?} (known: \"youbot\")"),
                 ))
             }
         };
-        ctx.finite(&span, "robot pose", &r.pose)?;
-        if r.name.is_empty() || r.name.chars().any(|c| c.is_whitespace()) {
-            return Err(ctx.err(
-                span,
-                format!("robot name {:?} must be non-empty, without spaces", r.name),
-            ));
-        }
-        if robots.iter().any(|o| o.name == r.name) {
-            return Err(ctx.err(span, format!("two robots are named {:?}", r.name)));
-        }
+        self.finite(&span, "robot pose", &r.pose)?;
+        self.check(
+            !r.name.is_empty() && !r.name.chars().any(|c| c.is_whitespace()),
+            &span,
+            || format!("robot name {:?} must be non-empty, without spaces", r.name),
+        )?;
+        self.check(!earlier.iter().any(|o| o.name == r.name), &span, || {
+            format!("two robots are named {:?}", r.name)
+        })?;
         let start = Pose2 {
             x: r.pose[0],
             y: r.pose[1],
@@ -319,53 +361,55 @@ pub fn parse_scene(text: &str, file: &str) -> Result<Scene, SceneError> {
         };
         let footprint = model.footprint_at(start);
         let extent = footprint.bounding_box();
-        if !bounds.contains(extent.min) || !bounds.contains(extent.max) {
-            return Err(ctx.err(
-                span,
+        self.check(
+            bounds.contains(extent.min) && bounds.contains(extent.max),
+            &span,
+            || {
                 format!(
                     "robot {:?} at ({}, {}) is not inside the world bounds",
                     r.name, start.x, start.y
-                ),
-            ));
-        }
+                )
+            },
+        )?;
         if let Some(o) = obstacles
             .iter()
             .find(|o| o.shapes.iter().any(|s| shapes_overlap(s, &footprint)))
         {
-            return Err(ctx.err(
+            return Err(self.err(
                 span,
                 format!("robot {:?} starts inside obstacle {:?}", r.name, o.name),
             ));
         }
-        if let Some(o) = robots
+        if let Some(o) = earlier
             .iter()
             .find(|o| shapes_overlap(&o.model.footprint_at(o.start), &footprint))
         {
-            return Err(ctx.err(
+            return Err(self.err(
                 span,
                 format!("robot {:?} overlaps robot {:?}", r.name, o.name),
             ));
         }
-        robots.push(RobotSpec {
+        Ok(RobotSpec {
             model,
             name: r.name,
             start,
-        });
+        })
     }
+}
 
-    Ok(Scene {
-        name: raw
-            .name
-            .unwrap_or_else(|| file.trim_end_matches(".toml").to_string()),
-        description: raw.description,
-        bounds,
-        time_step,
-        seed: world.seed.unwrap_or(0),
-        laser,
-        obstacles,
-        robots,
-        source: text.to_string(),
-    })
+/// An obstacle of one shape, named `{prefix}{i + 1}` unless the scene names it.
+fn obstacle(
+    name: Option<String>,
+    prefix: &str,
+    i: usize,
+    kind: ObstacleKind,
+    shape: Shape,
+) -> Obstacle {
+    Obstacle {
+        name: name.unwrap_or_else(|| format!("{prefix}{}", i + 1)),
+        kind,
+        shapes: vec![shape],
+    }
 }
 
 /// Conservative overlap test between a footprint rectangle and a primitive,
