@@ -309,6 +309,34 @@ mod tests {
         c
     }
 
+    proptest::proptest! {
+        /// Star-shaped polygons around a centre, as a scan makes them.
+        #[test]
+        fn polygon_fill_matches_point_in_polygon_for_any_scan_shape(
+            center in [-1.0..1.0f64, -1.0..1.0f64],
+            radii in proptest::collection::vec(0.05..2.5f64, 3..40),
+        ) {
+            let spec = GridSpec::new([-2.0, -2.0], 4.0, 4.0, 10.0);
+            let n = radii.len();
+            let poly: Vec<Vec2> = radii
+                .iter()
+                .enumerate()
+                .map(|(k, r)| {
+                    let a = std::f64::consts::TAU * k as f64 / n as f64;
+                    let (s, c) = libm::sincos(a);
+                    [center[0] + r * c, center[1] + r * s]
+                })
+                .collect();
+            let got: std::collections::BTreeSet<_> = polygon_cells(&spec, &poly).into_iter().collect();
+            for row in 0..spec.rows {
+                for col in 0..spec.cols {
+                    let p = spec.cell_center(col, row);
+                    proptest::prop_assert_eq!(got.contains(&(col, row)), inside(&poly, p), "cell {:?}", (col, row));
+                }
+            }
+        }
+    }
+
     #[test]
     fn polygon_edges_count_as_inside() {
         let spec = small();
