@@ -4,7 +4,7 @@
 //! | file | what it holds |
 //! |---|---|
 //! | `core.rs` | the connection core: admission, handshake time-out, frame limits, shutdown, and how a protocol plugs in |
-//! | `reader.rs` | [`Framing`](reader::Framing) and the frame reader (limits, frame memory, deadlines, polling) |
+//! | `reader.rs` | `Framing` (how a protocol cuts its bytes into frames) and the frame reader (limits, frame memory, deadlines, polling) |
 //! | `writer.rs` | the frame writer (stall time-out) |
 //! | `frame_memory.rs` | the memory large incoming frames share |
 //! | `native.rs` | the native simx protocol (`simx_protocol`'s frames) |

@@ -5,9 +5,9 @@
 //! → integrate → time → sensors. The same scene, seed and inputs give
 //! bit-identical states, which [`World::digest`] makes checkable.
 //!
-//! This file holds the state and the step; beside it, [`collision`] (is a
-//! footprint free), [`scanning`] (the Hokuyo's beams and points) and
-//! [`digest`] (the state in one word) each add their part of `World`'s
+//! This file holds the state and the step; beside it, `collision.rs` (is a
+//! footprint free), `scanning.rs` (the Hokuyo's beams and points) and
+//! `digest.rs` (the state in one word) each add their part of `World`'s
 //! methods.
 
 mod collision;
