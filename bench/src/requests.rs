@@ -8,7 +8,8 @@ use anyhow::bail;
 use serde_json::json;
 use simx_client::Simx;
 use simx_protocol::{
-    Call, Command, ReturnCode, SignalKind, SignalValue, WireMode, MAX_COMMANDS_PER_REQUEST as MAX, MAX_NAME_LEN,
+    Call, Command, ReturnCode, SignalKind, SignalValue, WireMode, MAX_COMMANDS_PER_REQUEST as MAX,
+    MAX_NAME_LEN,
 };
 use simx_server::world::HOKUYO_SIGNAL;
 
