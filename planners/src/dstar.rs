@@ -40,14 +40,15 @@ fn close(a: f64, b: f64) -> bool {
 /// let grid = Grid::from_cells(10, 10, vec![false; 100]).unwrap();
 /// let mut dstar = Dstar::new(&grid);
 /// dstar.plan((9, 9)).unwrap();
-/// assert_eq!(dstar.cost_to_goal((0, 0)), 9.0 * std::f64::consts::SQRT_2);
+/// let diagonal = 9.0 * std::f64::consts::SQRT_2;
+/// assert!((dstar.cost_to_goal((0, 0)) - diagonal).abs() < 1e-9);
 /// // A wall appears across the diagonal: replan incrementally.
 /// let wall: Vec<_> = (0..9).map(|i| ((i, 8 - i), f64::INFINITY)).collect();
 /// dstar.modify_costs(&wall).unwrap();
 /// dstar.replan();
 /// let path = dstar.path_from((0, 0)).unwrap();
 /// assert_eq!(path.last(), Some(&(9, 9)));
-/// assert!(dstar.cost_to_goal((0, 0)) > 9.0 * std::f64::consts::SQRT_2);
+/// assert!(dstar.cost_to_goal((0, 0)) > diagonal + 0.5);
 /// ```
 #[derive(Debug, Clone)]
 pub struct Dstar {

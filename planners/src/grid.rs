@@ -37,7 +37,8 @@ impl Grid {
     /// let grid = Grid::new(160, 160, occupied, [-8.0, -8.0], 10.0).unwrap();
     /// assert_eq!(grid.cell_of([0.05, 0.05]), Some((80, 80)));
     /// assert_eq!(grid.cell_of([0.0, 0.0]), Some((79, 79)));
-    /// assert_eq!(grid.cell_center((80, 80)), [0.05, 0.05]);
+    /// let [x, y] = grid.cell_center((80, 80));
+    /// assert!((x - 0.05).abs() < 1e-12 && (y - 0.05).abs() < 1e-12);
     /// ```
     pub fn new(
         cols: usize,
