@@ -81,10 +81,14 @@ impl Dstar {
     /// must be positive (∞ for an obstacle).
     pub fn from_costs(cols: usize, rows: usize, cost: Vec<f64>) -> Result<Dstar, PlanError> {
         if cols == 0 || rows == 0 || cols.checked_mul(rows) != Some(cost.len()) {
-            return Err(PlanError::BadGrid("cost map size does not match cols × rows"));
+            return Err(PlanError::BadGrid(
+                "cost map size does not match cols × rows",
+            ));
         }
         if cost.iter().any(|c| c.is_nan() || *c <= 0.0) {
-            return Err(PlanError::BadParameter("costs must be positive (∞ for obstacles)"));
+            return Err(PlanError::BadParameter(
+                "costs must be positive (∞ for obstacles)",
+            ));
         }
         Ok(Dstar::with_costs(cols, rows, cost))
     }
@@ -142,7 +146,7 @@ impl Dstar {
         self.expanded = 0;
         let mut k_min = self.min_key();
         while let Some(k) = k_min {
-            if k >= self.h[s] && self.h[s].is_finite() {
+            if k >= self.h[s] {
                 break;
             }
             k_min = self.process_state();
@@ -157,20 +161,27 @@ impl Dstar {
         for &(cell, c) in changes {
             let x = self.checked_index(cell)?;
             if c.is_nan() || c <= 0.0 {
-                return Err(PlanError::BadParameter("costs must be positive (∞ for obstacles)"));
+                return Err(PlanError::BadParameter(
+                    "costs must be positive (∞ for obstacles)",
+                ));
             }
             self.cost[x] = c;
             if self.tag[x] == Tag::Closed {
                 let p = self.parent[x];
-                let h = if p == NONE { self.h[x] } else { self.h[p] + self.arc(x, p) };
+                let h = if p == NONE {
+                    self.h[x]
+                } else {
+                    self.h[p] + self.arc(x, p)
+                };
                 self.insert(x, h);
             }
         }
         Ok(())
     }
 
-    /// Bring the cost map in line with `grid` (free 1, occupied ∞) through
-    /// [`Dstar::modify_costs`]; returns how many cells changed.
+    /// Bring the cost map in line with `grid` through [`Dstar::modify_costs`]:
+    /// cells that became occupied cost ∞, cells that became free cost 1.
+    /// Returns how many cells changed.
     pub fn update_from_grid(&mut self, grid: &Grid) -> Result<usize, PlanError> {
         if grid.cols() != self.cols || grid.rows() != self.rows {
             return Err(PlanError::BadGrid("grid size differs from the planner's"));
@@ -181,8 +192,7 @@ impl Dstar {
             .enumerate()
             .filter_map(|(i, o)| {
                 let c = if *o { f64::INFINITY } else { 1.0 };
-                (c != self.cost[i] && (self.cost[i].is_infinite() || c.is_infinite()))
-                    .then(|| (grid.cell(i), c))
+                (self.cost[i].is_infinite() != *o).then(|| (grid.cell(i), c))
             })
             .collect();
         self.modify_costs(&changes)?;
@@ -207,7 +217,9 @@ impl Dstar {
     /// The path from `start` along the back pointers to the goal, start and
     /// goal included once each.
     pub fn path_from(&self, start: Cell) -> Result<Vec<Cell>, PlanError> {
-        let goal = self.goal.ok_or(PlanError::BadParameter("no goal planned"))?;
+        let goal = self
+            .goal
+            .ok_or(PlanError::BadParameter("no goal planned"))?;
         let mut i = self.checked_index(start)?;
         if self.cost[i].is_infinite() {
             return Err(PlanError::Occupied("start", start.0, start.1));
@@ -316,7 +328,9 @@ impl Dstar {
     fn raise(&mut self, x: usize, k_old: f64, around: &[usize]) {
         for &y in around {
             let c = self.arc(x, y);
-            if self.tag[y] != Tag::New && self.h[y] <= k_old - TOL && self.h[x] > self.h[y] + c + TOL
+            if self.tag[y] != Tag::New
+                && self.h[y] <= k_old - TOL
+                && self.h[x] > self.h[y] + c + TOL
             {
                 self.parent[x] = y;
                 self.h[x] = self.h[y] + c;
@@ -392,7 +406,10 @@ mod tests {
                 continue;
             }
             let got = d.cost_to_goal(cell);
-            assert!(got == want || (got - want).abs() < 1e-9, "{cell:?}: {got} vs {want}");
+            assert!(
+                got == want || (got - want).abs() < 1e-9,
+                "{cell:?}: {got} vs {want}"
+            );
         }
     }
 

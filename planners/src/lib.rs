@@ -8,9 +8,16 @@
 //! - [`DistanceMap`]: DXform, the distance transform, 8- or 4-connected
 //!   ([`Metric`]), and its path descent;
 //! - [`Dstar`]: D* (Stentz 1994) with incremental replanning after cost
-//!   changes.
+//!   changes;
+//! - [`bug2()`]: Bug2, the reactive planner that follows obstacle boundaries;
+//! - [`VoronoiRoadmap`]: the free space thinned to a skeleton, its clearance,
+//!   and shortest paths along it;
+//! - [`rrt()`]: an RRT for a holonomic robot, seeded, in world coordinates.
 //!
-//! Behaviour follows the toolbox's Python port, roboticstoolbox-python
+//! All grid planners take and return cells; [`Grid::cell_of`] and
+//! [`Grid::to_world`] convert to and from world points (cell centres).
+//!
+//! DXform, D* and Bug2 follow the toolbox's Python port, roboticstoolbox-python
 //! 1.5.0, whose outputs on a set of grids are this crate's test fixtures.
 //!
 //! ```
@@ -28,12 +35,18 @@
 //! assert!(path.len() > 60); // around the wall
 //! ```
 
+pub mod bug2;
 pub mod dstar;
 pub mod dxform;
 mod error;
 pub mod grid;
+pub mod rrt;
+pub mod voronoi;
 
+pub use bug2::bug2;
 pub use dstar::Dstar;
 pub use dxform::{DistanceMap, Metric};
 pub use error::PlanError;
 pub use grid::{path_length, Cell, Grid};
+pub use rrt::{rrt, RrtConfig};
+pub use voronoi::VoronoiRoadmap;
