@@ -4,6 +4,7 @@
 //! from scratch, and D* replanning after a change of fewer than 5 % of the
 //! cells. `planners/fixtures/time_toolbox.py` times the toolbox's Python
 //! on the same grid and queries.
+#![allow(missing_docs)] // criterion_group! generates undocumented items
 
 use std::path::PathBuf;
 

@@ -86,7 +86,8 @@ pub fn rrt(
     config: &RrtConfig,
     rng: &mut ChaCha8Rng,
 ) -> Result<Vec<Vec2>, PlanError> {
-    if !(config.step.is_finite() && config.step > 0.0) || !(0.0..=1.0).contains(&config.goal_bias) {
+    let step_ok = config.step.is_finite() && config.step > 0.0;
+    if !(step_ok && (0.0..=1.0).contains(&config.goal_bias)) {
         return Err(PlanError::BadParameter(
             "step must be positive and goal_bias in [0, 1]",
         ));
