@@ -312,14 +312,20 @@ impl Dstar {
         let (Entry(k_old, x), _) = self.open.pop()?;
         self.tag[x] = Tag::Closed;
         self.expanded += 1;
-        let around: Vec<usize> = self.neighbours(x).collect();
+        let mut around = [0; 8];
+        let mut n = 0;
+        for y in self.neighbours(x) {
+            around[n] = y;
+            n += 1;
+        }
+        let around = &around[..n];
         if self.h[x] > k_old + TOL {
-            self.raise(x, k_old, &around);
+            self.raise(x, k_old, around);
         }
         if close(self.h[x], k_old) {
-            self.lower(x, &around);
+            self.lower(x, around);
         } else {
-            self.raise_lower(x, k_old, &around);
+            self.raise_lower(x, k_old, around);
         }
         self.min_key()
     }
