@@ -40,6 +40,7 @@ pub mod dstar;
 pub mod dxform;
 mod error;
 pub mod grid;
+pub mod plan;
 pub mod rrt;
 pub mod voronoi;
 
@@ -48,5 +49,6 @@ pub use dstar::Dstar;
 pub use dxform::{DistanceMap, Metric};
 pub use error::PlanError;
 pub use grid::{path_length, Cell, Grid};
+pub use plan::{plan_world, Planner};
 pub use rrt::{rrt, RrtConfig};
 pub use voronoi::VoronoiRoadmap;
