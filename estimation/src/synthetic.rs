@@ -1,0 +1,119 @@
+//! A synthetic world for tests and benchmarks: walls (segments) and
+//! cylinders, scanned with the fastHokuyo's 684-ray layout and the
+//! URG-04LX's range noise. Nothing here is used by the estimators.
+//!
+//! Ray layout (the TRS scene's two 120° sensors, `simVision`'s
+//! non-angular mode): sample i = 0…341 of each sensor has t = −1 + 2i/341
+//! and angle δ = atan(√3·t) from its view axis, which points at −150°
+//! (sensor 1) and −30° (sensor 2) in the `youBot_center` frame; both
+//! sensor origins are at (−0.000234, −0.23). Range noise: the URG-04LX
+//! datasheet's accuracy (±30 mm to 1 m, ±3 % beyond) taken as 3σ.
+
+use crate::pose::{to_world, Pose};
+use crate::random::standard_normal;
+use rand_chacha::ChaCha8Rng;
+
+/// The Hokuyo's far clip, metres.
+pub const MAX_RANGE: f64 = 5.0;
+/// Where the two sensors sit in the `youBot_center` frame, metres.
+pub const SENSOR_ORIGIN: [f64; 2] = [-0.000234, -0.23];
+
+/// Walls and cylinders.
+#[derive(Debug, Clone, Default)]
+pub struct World {
+    /// Wall segments, world metres.
+    pub walls: Vec<([f64; 2], [f64; 2])>,
+    /// Cylinders: centre and radius, metres.
+    pub cylinders: Vec<([f64; 2], f64)>,
+}
+
+/// One scan: points in the `youBot_center` frame and whether each is a hit
+/// (a no-hit point lies 5 m along its ray), as `youbot_hokuyo` returns them.
+#[derive(Debug, Clone, Default)]
+pub struct Scan {
+    /// Points, metres, robot frame.
+    pub points: Vec<[f64; 2]>,
+    /// True where the ray hit something within 5 m.
+    pub hits: Vec<bool>,
+}
+
+/// The 684 ray directions in the `youBot_center` frame, radians, in scan order.
+pub fn ray_angles() -> Vec<f64> {
+    let mut out = Vec::with_capacity(684);
+    for axis in [-150f64, -30.0] {
+        for i in 0..342 {
+            let t = -1.0 + 2.0 * i as f64 / 341.0;
+            out.push(axis.to_radians() + libm::atan(libm::sqrt(3.0) * t));
+        }
+    }
+    out
+}
+
+impl World {
+    /// A rectangular room `[x0, x1] × [y0, y1]`.
+    pub fn room(x0: f64, y0: f64, x1: f64, y1: f64) -> World {
+        World {
+            walls: vec![
+                ([x0, y0], [x1, y0]),
+                ([x1, y0], [x1, y1]),
+                ([x1, y1], [x0, y1]),
+                ([x0, y1], [x0, y0]),
+            ],
+            cylinders: Vec::new(),
+        }
+    }
+
+    /// Distance along the ray from `o` in unit direction `d` to the first
+    /// surface, if any.
+    pub fn cast(&self, o: [f64; 2], d: [f64; 2]) -> Option<f64> {
+        let mut best = f64::INFINITY;
+        for &(a, b) in &self.walls {
+            let e = [b[0] - a[0], b[1] - a[1]];
+            let den = d[0] * e[1] - d[1] * e[0];
+            if den.abs() < 1e-12 {
+                continue;
+            }
+            let w = [a[0] - o[0], a[1] - o[1]];
+            let t = (w[0] * e[1] - w[1] * e[0]) / den;
+            let u = (w[0] * d[1] - w[1] * d[0]) / den;
+            if t > 1e-9 && (0.0..=1.0).contains(&u) {
+                best = best.min(t);
+            }
+        }
+        for &(c, r) in &self.cylinders {
+            let w = [o[0] - c[0], o[1] - c[1]];
+            let b = w[0] * d[0] + w[1] * d[1];
+            let disc = b * b - (w[0] * w[0] + w[1] * w[1] - r * r);
+            if disc >= 0.0 {
+                let t = -b - libm::sqrt(disc);
+                if t > 1e-9 {
+                    best = best.min(t);
+                }
+            }
+        }
+        best.is_finite().then_some(best)
+    }
+
+    /// A scan from `pose`, with range noise if `rng` is given.
+    pub fn scan(&self, pose: Pose, mut rng: Option<&mut ChaCha8Rng>) -> Scan {
+        let origin = to_world(pose, SENSOR_ORIGIN);
+        let mut scan = Scan::default();
+        for a in ray_angles() {
+            let (s, c) = libm::sincos(a);
+            let (ws, wc) = libm::sincos(a + pose[2]);
+            let hit = self.cast(origin, [wc, ws]).filter(|&t| t <= MAX_RANGE);
+            let range = match (hit, rng.as_deref_mut()) {
+                (Some(t), Some(r)) => {
+                    let sigma = if t < 1.0 { 0.01 } else { 0.01 * t };
+                    (t + sigma * standard_normal(r)).clamp(0.04, MAX_RANGE)
+                }
+                (Some(t), None) => t,
+                (None, _) => MAX_RANGE,
+            };
+            scan.points
+                .push([SENSOR_ORIGIN[0] + c * range, SENSOR_ORIGIN[1] + s * range]);
+            scan.hits.push(hit.is_some());
+        }
+        scan
+    }
+}
