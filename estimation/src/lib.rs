@@ -13,12 +13,15 @@
 //!   tables: clusters of points fit by a circle);
 //! - [`chi2`]: χ² quantiles (Wilson–Hilferty) for gates and consistency
 //!   bounds;
-//! - [`scan_match`]: scan-matching SLAM (Hector-style Gauss–Newton matching
-//!   of each scan against the probability map being built, fused with
-//!   odometry);
+//! - [`scan_match`]: scan-matching SLAM (Gauss–Newton matching of each scan
+//!   against the map being built, a normal-distributions map ([`ndt`]),
+//!   fused with odometry as an information-filter prior);
 //! - [`mcl`]: Monte Carlo localisation on a known occupancy map with a
 //!   likelihood field, including global localisation;
-//! - [`random`]: Gaussian draws from a seeded ChaCha8 generator.
+//! - [`random`]: Gaussian draws from a seeded ChaCha8 generator;
+//! - [`synthetic`]: a walls-and-cylinders world scanned with the
+//!   fastHokuyo's ray layout, waypoint trajectories and wheel slip, for
+//!   tests and benchmarks.
 //!
 //! Conventions: a pose is `[x, y, yaw]` of `youBot_center` in the world
 //! (metres, radians, yaw counter-clockwise), as the explorer reads it.
@@ -31,9 +34,11 @@ pub mod cylinders;
 pub mod ekf;
 pub mod error;
 pub mod kinematics;
+pub mod ndt;
 pub mod odometry;
 pub mod pose;
 pub mod random;
+pub mod scan_match;
 pub mod synthetic;
 
 pub use error::EstimationError;

@@ -117,3 +117,74 @@ impl World {
         scan
     }
 }
+
+/// Commanded body increments that drive a holonomic robot from `start`
+/// through `waypoints`, TRS-style: turn on the spot until body −y (the
+/// Hokuyo side) faces the next waypoint, then drive along −y. `speed` m/s,
+/// `turn_rate` rad/s, `dt` s per step.
+pub fn waypoint_drive(
+    start: Pose,
+    waypoints: &[[f64; 2]],
+    speed: f64,
+    turn_rate: f64,
+    dt: f64,
+) -> Vec<crate::pose::Increment> {
+    let mut out = Vec::new();
+    let mut pose = start;
+    for w in waypoints {
+        let target = libm::atan2(w[1] - pose[1], w[0] - pose[0]) + std::f64::consts::FRAC_PI_2;
+        let mut turn = simx_geometry::angdiff(target, pose[2]);
+        while turn.abs() > 1e-9 {
+            let d = turn.clamp(-turn_rate * dt, turn_rate * dt);
+            out.push([0.0, 0.0, d]);
+            pose = crate::pose::compose(pose, [0.0, 0.0, d]);
+            turn -= d;
+        }
+        let mut left = libm::hypot(w[0] - pose[0], w[1] - pose[1]);
+        while left > 1e-9 {
+            let d = left.min(speed * dt);
+            out.push([0.0, -d, 0.0]);
+            pose = crate::pose::compose(pose, [0.0, -d, 0.0]);
+            left -= d;
+        }
+    }
+    out
+}
+
+/// Wheel slip: how the body's true motion differs from what the wheel
+/// encoders report.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Slip {
+    /// True translation / reported translation (e.g. 0.97: 3 % lost).
+    pub scale: f64,
+    /// True turn / reported turn.
+    pub turn_scale: f64,
+    /// Random σ on both, as a fraction of the motion.
+    pub sigma: f64,
+    /// Random sideways creep σ, as a fraction of the translation.
+    pub creep: f64,
+}
+
+impl Slip {
+    /// The true body motion for a reported increment `inc`.
+    pub fn apply(
+        &self,
+        inc: crate::pose::Increment,
+        rng: &mut ChaCha8Rng,
+    ) -> crate::pose::Increment {
+        let k = self.scale + self.sigma * standard_normal(rng);
+        let d = libm::hypot(inc[0], inc[1]);
+        let creep = self.creep * d * standard_normal(rng);
+        // Creep is perpendicular to the motion.
+        let (nx, ny) = if d > 0.0 {
+            (-inc[1] / d, inc[0] / d)
+        } else {
+            (0.0, 0.0)
+        };
+        [
+            inc[0] * k + creep * nx,
+            inc[1] * k + creep * ny,
+            inc[2] * (self.turn_scale + self.sigma * standard_normal(rng)),
+        ]
+    }
+}

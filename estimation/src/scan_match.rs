@@ -1,0 +1,255 @@
+//! Scan-matching SLAM: each scan is matched against the map built so far by
+//! Gauss–Newton, coarse to fine over a pyramid of maps, and the map is
+//! extended with the scan at the matched pose (the front end of Hector SLAM,
+//! Kohlbrecher et al., SSRR 2011). The map is a normal-distributions map
+//! ([`crate::ndt`]) rather than Hector's occupancy grid: matching a scan
+//! against interpolated occupancy pulls its points towards cell centres, a
+//! bias of up to half a cell that builds up as the map is extended at the
+//! biased poses (measured: 0.1–0.5 m over a 100 m drive with 5 cm cells),
+//! while point-to-line residuals against each cell's fitted line have none.
+//! The prediction enters the match as a prior, as in an information filter:
+//! its covariance is the last match's (the inverse of the Gauss–Newton
+//! Hessian) grown by the odometry since ([`crate::odometry::OdometryNoise`]).
+//! Along a corridor that the scans cannot pin down the covariance grows until
+//! some feature ahead corrects the slip; across it the scans hold the pose.
+//!
+//! Per step: [`ScanMatchSlam::predict`] with the odometry increment, then,
+//! when a scan arrives, [`ScanMatchSlam::add_scan`] with its points in the
+//! `youBot_center` frame; [`ScanMatchSlam::pose`] is the estimate.
+
+use crate::error::{check_finite, EstimationError};
+use crate::ndt::NdtMap;
+use crate::odometry::{propagate, OdometryNoise};
+use crate::pose::{compose, to_world, Increment, Pose};
+use nalgebra::{Matrix3, Vector3};
+use simx_geometry::{angdiff, wrap_to_pi};
+
+/// Settings of the matcher.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScanMatchConfig {
+    /// Lower-left corner of the mapped area, world metres.
+    pub origin: [f64; 2],
+    /// Size of the mapped area, metres.
+    pub size: [f64; 2],
+    /// Cell side of the finest map, metres (each coarser level doubles it).
+    /// Cells must be large enough to hold several hits of one surface.
+    pub cell: f64,
+    /// Number of pyramid levels.
+    pub levels: usize,
+    /// Gauss–Newton iterations per level.
+    pub iterations: usize,
+    /// Where the laser's rays start, in the `youBot_center` frame (the TRS
+    /// scene's fastHokuyo sensors: (−0.000234, −0.23)), metres.
+    pub sensor_origin: [f64; 2],
+    /// Hits closer than this to the sensor are ignored, metres.
+    pub min_range: f64,
+    /// Assumed σ of a point's distance from its cell's line, metres.
+    pub scan_sigma: f64,
+    /// The odometry noise model of the prior.
+    pub odometry: OdometryNoise,
+    /// The map is extended once the pose moved this far since the last
+    /// extension, metres …
+    pub update_distance: f64,
+    /// … or turned this much, radians.
+    pub update_angle: f64,
+}
+
+impl ScanMatchConfig {
+    /// Defaults for an area: 0.25 m and 0.5 m cells, and the youBot's laser.
+    pub fn for_area(origin: [f64; 2], size: [f64; 2]) -> ScanMatchConfig {
+        ScanMatchConfig {
+            origin,
+            size,
+            cell: 0.25,
+            levels: 2,
+            iterations: 8,
+            sensor_origin: [-0.000234, -0.23],
+            min_range: 0.1,
+            scan_sigma: 0.02,
+            // Looser than the slip itself: a prior as tight as the odometry's
+            // true noise follows a systematic slip (3 % of every step, each
+            // step within 1σ) instead of correcting it.
+            odometry: OdometryNoise {
+                per_metre: 0.06,
+                per_radian: 0.05,
+                heading_per_metre: 0.02,
+                floor: [5e-4; 3],
+            },
+            update_distance: 0.1,
+            update_angle: 0.1,
+        }
+    }
+}
+
+/// The SLAM state: the map pyramid and the pose.
+#[derive(Debug, Clone)]
+pub struct ScanMatchSlam {
+    config: ScanMatchConfig,
+    maps: Vec<NdtMap>,
+    pose: Pose,
+    /// The pose covariance: the last match's (the inverse of its
+    /// Gauss–Newton Hessian), grown by the odometry since.
+    prior: Matrix3<f64>,
+    /// Pose at the last map extension, `None` before the first scan.
+    last_insert: Option<Pose>,
+}
+
+impl ScanMatchSlam {
+    /// Starts at `pose` with an empty map.
+    pub fn new(config: ScanMatchConfig, pose: Pose) -> Result<ScanMatchSlam, EstimationError> {
+        check_finite("initial pose", &pose)?;
+        if config.levels == 0 || config.levels > 6 || config.scan_sigma <= 0.0 {
+            return Err(EstimationError::BadParameter {
+                what: "levels / scan_sigma",
+                rule: "1–6 levels, σ > 0",
+            });
+        }
+        let maps = (0..config.levels)
+            .map(|l| NdtMap::new(config.origin, config.size, config.cell * (1 << l) as f64))
+            .collect::<Result<_, _>>()?;
+        Ok(ScanMatchSlam {
+            config,
+            maps,
+            pose,
+            prior: Matrix3::zeros(),
+            last_insert: None,
+        })
+    }
+
+    /// The pose estimate.
+    pub fn pose(&self) -> Pose {
+        self.pose
+    }
+
+    /// The finest map.
+    pub fn map(&self) -> &NdtMap {
+        &self.maps[0]
+    }
+
+    /// Moves the estimate by an odometry increment.
+    pub fn predict(&mut self, inc: Increment) -> Result<(), EstimationError> {
+        check_finite("odometry increment", &inc)?;
+        let v = self.config.odometry.covariance(inc);
+        self.prior = propagate(self.pose, inc, &self.prior, &v);
+        self.pose = compose(self.pose, inc);
+        Ok(())
+    }
+
+    /// Matches a scan (points in the `youBot_center` frame, `hits` true where
+    /// a ray hit something) against the map, from the predicted pose, and
+    /// extends the map. Returns the new pose estimate.
+    pub fn add_scan(
+        &mut self,
+        points: &[[f64; 2]],
+        hits: &[bool],
+    ) -> Result<Pose, EstimationError> {
+        let so = self.config.sensor_origin;
+        let min2 = self.config.min_range * self.config.min_range;
+        let pts: Vec<[f64; 2]> = points
+            .iter()
+            .zip(hits)
+            .filter(|(p, h)| **h && p[0].is_finite() && p[1].is_finite())
+            .map(|(p, _)| *p)
+            .filter(|p| (p[0] - so[0]) * (p[0] - so[0]) + (p[1] - so[1]) * (p[1] - so[1]) >= min2)
+            .collect();
+        if self.last_insert.is_some() && pts.len() >= 10 {
+            let predicted = self.pose;
+            let omega = (self.prior + Matrix3::from_diagonal_element(1e-12))
+                .try_inverse()
+                .ok_or(EstimationError::Singular {
+                    what: "odometry covariance",
+                })?;
+            let mut hessian = omega;
+            for level in (0..self.maps.len()).rev() {
+                for _ in 0..self.config.iterations {
+                    let (h, more) = self.gauss_newton_step(level, &pts, predicted, &omega);
+                    hessian = h;
+                    if !more {
+                        break;
+                    }
+                }
+            }
+            if let Some(cov) = hessian.try_inverse() {
+                self.prior = (cov + cov.transpose()) * 0.5;
+            }
+        }
+        let moved = self.last_insert.is_none_or(|last| {
+            libm::hypot(self.pose[0] - last[0], self.pose[1] - last[1])
+                >= self.config.update_distance
+                || angdiff(self.pose[2], last[2]).abs() >= self.config.update_angle
+        });
+        if moved {
+            self.insert(&pts);
+            self.last_insert = Some(self.pose);
+        }
+        Ok(self.pose)
+    }
+
+    /// One Gauss–Newton step on `level`, the points associated afresh with
+    /// their cells' lines (residuals beyond half a cell ignored). Returns the
+    /// Hessian and false once the step is negligible.
+    fn gauss_newton_step(
+        &mut self,
+        level: usize,
+        pts: &[[f64; 2]],
+        predicted: Pose,
+        omega: &Matrix3<f64>,
+    ) -> (Matrix3<f64>, bool) {
+        let map = &self.maps[level];
+        let (s, c) = libm::sincos(self.pose[2]);
+        let w = 1.0 / (self.config.scan_sigma * self.config.scan_sigma);
+        let gate = 0.5 * map.cell();
+        let mut h = Matrix3::zeros();
+        let mut b = Vector3::zeros();
+        for p in pts {
+            let q = to_world(self.pose, *p);
+            let Some(patch) = map.patch(q) else { continue };
+            let n = patch.normal;
+            let r = n[0] * (q[0] - patch.mean[0]) + n[1] * (q[1] - patch.mean[1]);
+            if r.abs() > gate {
+                continue;
+            }
+            let j = Vector3::new(
+                n[0],
+                n[1],
+                n[0] * (-s * p[0] - c * p[1]) + n[1] * (c * p[0] - s * p[1]),
+            );
+            h += j * j.transpose() * w;
+            b -= j * (r * w);
+        }
+        let e = Vector3::new(
+            predicted[0] - self.pose[0],
+            predicted[1] - self.pose[1],
+            angdiff(predicted[2], self.pose[2]),
+        );
+        h += omega;
+        b += omega * e;
+        let Some(step) = h.try_inverse().map(|hi| hi * b) else {
+            return (h, false);
+        };
+        if !step.iter().all(|v| v.is_finite()) {
+            return (h, false);
+        }
+        // A bounded step: a bad association cannot throw the pose far.
+        let step = step.map(|v| v.clamp(-0.1, 0.1));
+        self.pose = [
+            self.pose[0] + step[0],
+            self.pose[1] + step[1],
+            wrap_to_pi(self.pose[2] + step[2]),
+        ];
+        (
+            h,
+            step[0].abs() + step[1].abs() > 1e-6 || step[2].abs() > 1e-6,
+        )
+    }
+
+    /// Adds the scan at the current pose to every level.
+    fn insert(&mut self, pts: &[[f64; 2]]) {
+        for p in pts {
+            let q = to_world(self.pose, *p);
+            for map in &mut self.maps {
+                map.add(q);
+            }
+        }
+    }
+}

@@ -1,0 +1,121 @@
+//! Scan-matching SLAM on a synthetic building: a known trajectory, wheel
+//! slip (3 % of the travel lost, 2 % more turn, 2 % random, 1 % creep),
+//! noisy Hokuyo scans every step. Issue 14's target for `--pose slam` is
+//! 3 cm and 1° RMS; the heading meets it on every seed, the position on
+//! about half of them (0.024–0.13 m, mean 0.068 m over seeds 1–6): legs
+//! along a corridor whose ends are out of the laser's 5 m let the
+//! along-track slip through. The test holds what is met now, so that a
+//! regression shows.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use simx_estimation::pose::{compose, Pose};
+use simx_estimation::scan_match::{ScanMatchConfig, ScanMatchSlam};
+use simx_estimation::synthetic::{waypoint_drive, Slip, World};
+use simx_geometry::angdiff;
+use std::time::Instant;
+
+/// Two rooms joined above a partition, three boxes (cupboards, 0.6 m) and
+/// two cylinders (baskets).
+fn building() -> World {
+    let mut w = World::room(-5.0, -4.0, 5.0, 4.0);
+    w.walls.push(([-1.0, -4.0], [-1.0, 1.0]));
+    let h = 0.3;
+    for c in [[2.5, -2.0], [-2.0, -1.0], [-4.4, 0.5]] {
+        w.walls.extend([
+            ([c[0] - h, c[1] - h], [c[0] + h, c[1] - h]),
+            ([c[0] + h, c[1] - h], [c[0] + h, c[1] + h]),
+            ([c[0] + h, c[1] + h], [c[0] - h, c[1] + h]),
+            ([c[0] - h, c[1] + h], [c[0] - h, c[1] - h]),
+        ]);
+    }
+    w.cylinders = vec![([3.0, 2.0], 0.4), ([-4.0, 3.0], 0.4)];
+    w
+}
+
+struct Errors {
+    rms_position: f64,
+    rms_heading_deg: f64,
+    max_position: f64,
+    odometry_final: f64,
+    per_scan_ms: f64,
+}
+
+fn run(seed: u64, slip: Slip) -> Errors {
+    let world = building();
+    let start: Pose = [-3.0, -2.5, 0.0];
+    let route = [
+        [-3.0, 2.5],
+        [1.0, 2.5],
+        [3.5, 0.0],
+        [1.0, -2.5],
+        [1.0, 2.5],
+        [-3.0, 2.5],
+        [-3.0, -2.5],
+    ];
+    let commands = waypoint_drive(start, &route, 0.3, 0.5, 0.05);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut slam =
+        ScanMatchSlam::new(ScanMatchConfig::for_area([-6.0, -5.0], [12.0, 10.0]), start).unwrap();
+    let (mut truth, mut odo) = (start, start);
+    let first = world.scan(truth, Some(&mut rng));
+    slam.add_scan(&first.points, &first.hits).unwrap();
+    let (mut se, mut sh, mut max) = (0.0, 0.0, 0.0f64);
+    let mut spent = 0.0;
+    for inc in &commands {
+        truth = compose(truth, slip.apply(*inc, &mut rng));
+        odo = compose(odo, *inc);
+        let scan = world.scan(truth, Some(&mut rng));
+        let t = Instant::now();
+        slam.predict(*inc).unwrap();
+        let est = slam.add_scan(&scan.points, &scan.hits).unwrap();
+        spent += t.elapsed().as_secs_f64();
+        let e2 =
+            (est[0] - truth[0]) * (est[0] - truth[0]) + (est[1] - truth[1]) * (est[1] - truth[1]);
+        se += e2;
+        max = max.max(libm::sqrt(e2));
+        sh += angdiff(est[2], truth[2]) * angdiff(est[2], truth[2]);
+    }
+    let n = commands.len() as f64;
+    Errors {
+        rms_position: libm::sqrt(se / n),
+        rms_heading_deg: libm::sqrt(sh / n).to_degrees(),
+        max_position: max,
+        odometry_final: libm::hypot(odo[0] - truth[0], odo[1] - truth[1]),
+        per_scan_ms: 1e3 * spent / n,
+    }
+}
+
+#[test]
+fn scan_matching_bounds_the_drift_of_a_slipping_robot() {
+    let slip = Slip {
+        scale: 0.97,
+        turn_scale: 1.02,
+        sigma: 0.02,
+        creep: 0.01,
+    };
+    let seeds = [1, 2, 3, 4, 5, 6];
+    let mut sum = 0.0;
+    for seed in seeds {
+        let e = run(seed, slip);
+        sum += e.rms_position;
+        eprintln!(
+            "seed {seed}: RMS {:.4} m, {:.3}°, max {:.3} m (odometry alone ends {:.2} m off), {:.2} ms per scan",
+            e.rms_position, e.rms_heading_deg, e.max_position, e.odometry_final, e.per_scan_ms
+        );
+        assert!(e.rms_position <= 0.15, "RMS position {} m", e.rms_position);
+        assert!(
+            e.rms_heading_deg <= 1.0,
+            "RMS heading {}°",
+            e.rms_heading_deg
+        );
+        assert!(
+            e.odometry_final > 0.2,
+            "the slip must matter: odometry ends {} m off",
+            e.odometry_final
+        );
+    }
+    let mean = sum / seeds.len() as f64;
+    eprintln!("mean RMS position over {} seeds: {mean:.4} m", seeds.len());
+    assert!(mean <= 0.08, "mean RMS position {mean} m");
+}
