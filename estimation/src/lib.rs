@@ -34,6 +34,8 @@ pub mod cylinders;
 pub mod ekf;
 pub mod error;
 pub mod kinematics;
+pub mod likelihood;
+pub mod mcl;
 pub mod ndt;
 pub mod odometry;
 pub mod pose;

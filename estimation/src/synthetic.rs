@@ -63,6 +63,64 @@ impl World {
         }
     }
 
+    /// The world as an occupancy map of `resolution` cells per metre over
+    /// `[origin, origin + size]`: a cell is occupied if a wall or a
+    /// cylinder's outline passes within half a cell of its centre, free
+    /// otherwise.
+    pub fn rasterise(
+        &self,
+        origin: [f64; 2],
+        size: [f64; 2],
+        resolution: f64,
+    ) -> crate::likelihood::OccupancyMap {
+        use crate::likelihood::{MapCell, OccupancyMap};
+        let cols = libm::ceil(size[0] * resolution) as usize;
+        let rows = libm::ceil(size[1] * resolution) as usize;
+        let mut map = OccupancyMap {
+            origin,
+            resolution,
+            cols,
+            rows,
+            cells: vec![MapCell::Free; cols * rows],
+        };
+        let half = 0.5 / resolution;
+        for r in 0..rows {
+            for c in 0..cols {
+                let p = map.centre(c, r);
+                let wall = self
+                    .walls
+                    .iter()
+                    .any(|&(a, b)| simx_geometry::segment_distance(p, a, b) <= half);
+                let cyl = self
+                    .cylinders
+                    .iter()
+                    .any(|&(o, rad)| (libm::hypot(p[0] - o[0], p[1] - o[1]) - rad).abs() <= half);
+                if wall || cyl {
+                    map.cells[r * cols + c] = MapCell::Occupied;
+                }
+            }
+        }
+        map
+    }
+
+    /// Two rooms (10 m × 8 m) joined above a partition at x = −1, three
+    /// boxes (cupboards, 0.6 m) and two baskets (cylinders, 0.4 m radius).
+    pub fn two_rooms() -> World {
+        let mut w = World::room(-5.0, -4.0, 5.0, 4.0);
+        w.walls.push(([-1.0, -4.0], [-1.0, 1.0]));
+        let h = 0.3;
+        for c in [[2.5, -2.0], [-2.0, -1.0], [-4.4, 0.5]] {
+            w.walls.extend([
+                ([c[0] - h, c[1] - h], [c[0] + h, c[1] - h]),
+                ([c[0] + h, c[1] - h], [c[0] + h, c[1] + h]),
+                ([c[0] + h, c[1] + h], [c[0] - h, c[1] + h]),
+                ([c[0] - h, c[1] + h], [c[0] - h, c[1] - h]),
+            ]);
+        }
+        w.cylinders = vec![([3.0, 2.0], 0.4), ([-4.0, 3.0], 0.4)];
+        w
+    }
+
     /// Distance along the ray from `o` in unit direction `d` to the first
     /// surface, if any.
     pub fn cast(&self, o: [f64; 2], d: [f64; 2]) -> Option<f64> {

@@ -15,22 +15,8 @@ use simx_estimation::synthetic::{waypoint_drive, Slip, World};
 use simx_geometry::angdiff;
 use std::time::Instant;
 
-/// Two rooms joined above a partition, three boxes (cupboards, 0.6 m) and
-/// two cylinders (baskets).
 fn building() -> World {
-    let mut w = World::room(-5.0, -4.0, 5.0, 4.0);
-    w.walls.push(([-1.0, -4.0], [-1.0, 1.0]));
-    let h = 0.3;
-    for c in [[2.5, -2.0], [-2.0, -1.0], [-4.4, 0.5]] {
-        w.walls.extend([
-            ([c[0] - h, c[1] - h], [c[0] + h, c[1] - h]),
-            ([c[0] + h, c[1] - h], [c[0] + h, c[1] + h]),
-            ([c[0] + h, c[1] + h], [c[0] - h, c[1] + h]),
-            ([c[0] - h, c[1] + h], [c[0] - h, c[1] - h]),
-        ]);
-    }
-    w.cylinders = vec![([3.0, 2.0], 0.4), ([-4.0, 3.0], 0.4)];
-    w
+    World::two_rooms()
 }
 
 struct Errors {
