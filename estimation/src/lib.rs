@@ -29,6 +29,49 @@
 //! returns without a transform). Every transcendental function comes from
 //! [`libm`]; every random draw from a `ChaCha8Rng` passed in explicitly.
 
+//!
+//! # Calling the estimators from an exploration loop
+//!
+//! Per 50 ms step, read the four wheel joint angles (fl, rl, rr, fr, as
+//! `simxGetJointPosition` streams them) and turn them into a body
+//! increment; per scan, pass the Hokuyo points in the `youBot_center`
+//! frame (`youbot_hokuyo` without a transform) with their contact flags:
+//!
+//! ```
+//! use rand::SeedableRng;
+//! use simx_estimation::cylinders::{extract, CylinderConfig};
+//! use simx_estimation::ekf::{Ekf, EkfConfig, RangeBearing};
+//! use simx_estimation::kinematics::{Mecanum, WheelEncoders};
+//! use simx_estimation::odometry::OdometryNoise;
+//! use simx_estimation::scan_match::{ScanMatchConfig, ScanMatchSlam};
+//! use simx_estimation::synthetic::World;
+//!
+//! let world = World::two_rooms();
+//! let start = [-3.0, -2.5, 0.0];
+//! let mut encoders = WheelEncoders::new();
+//! let base = Mecanum::default();
+//! let noise = OdometryNoise::default();
+//! let mut slam = ScanMatchSlam::new(ScanMatchConfig::for_area([-6.0, -5.0], [12.0, 10.0]), start)?;
+//! let mut ekf = Ekf::slam(start, nalgebra::Matrix3::zeros(), EkfConfig::default())?;
+//! let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+//! let mut wheels = [0.0f64; 4];
+//! for _ in 0..3 {
+//!     // Every step: wheel angles → body increment → each estimator.
+//!     wheels.iter_mut().for_each(|q| *q += 0.2); // all four positive: along −y
+//!     let inc = base.body_motion(encoders.increments(wheels)?);
+//!     slam.predict(inc)?;
+//!     ekf.predict(inc, &noise.covariance(inc))?;
+//!     // Every scan: robot-frame points and hit flags.
+//!     let scan = world.scan(slam.pose(), Some(&mut rng));
+//!     let pose = slam.add_scan(&scan.points, &scan.hits)?; // --pose slam
+//!     let seen: Vec<RangeBearing> =
+//!         extract(&scan.points, &scan.hits, &CylinderConfig::default()).iter().map(|c| c.observation()).collect();
+//!     ekf.update(&seen)?; // --pose ekf: ekf.pose()
+//!     assert!(pose[2].is_finite());
+//! }
+//! # Ok::<(), simx_estimation::EstimationError>(())
+//! ```
+
 pub mod chi2;
 pub mod cylinders;
 pub mod ekf;
