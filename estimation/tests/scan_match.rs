@@ -1,11 +1,11 @@
 //! Scan-matching SLAM on a synthetic building: a known trajectory, wheel
 //! slip (3 % of the travel lost, 2 % more turn, 2 % random, 1 % creep),
 //! noisy Hokuyo scans every step. Issue 14's target for `--pose slam` is
-//! 3 cm and 1° RMS; the heading meets it on every seed, the position on
-//! about half of them (0.024–0.13 m, mean 0.068 m over seeds 1–6): legs
-//! along a corridor whose ends are out of the laser's 5 m let the
-//! along-track slip through. The test holds what is met now, so that a
-//! regression shows.
+//! 3 cm and 1° RMS. Over seeds 1–6 the heading is within 0.15–0.35° RMS,
+//! the position 0.018–0.025 m RMS on five seeds and 0.066 m on one (a leg
+//! along a corridor whose ends are out of the laser's 5 m lets the
+//! along-track slip through), mean 0.029 m. The test holds the mean to
+//! the target and every seed to 8 cm.
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -89,7 +89,7 @@ fn scan_matching_bounds_the_drift_of_a_slipping_robot() {
             "seed {seed}: RMS {:.4} m, {:.3}°, max {:.3} m (odometry alone ends {:.2} m off), {:.2} ms per scan",
             e.rms_position, e.rms_heading_deg, e.max_position, e.odometry_final, e.per_scan_ms
         );
-        assert!(e.rms_position <= 0.15, "RMS position {} m", e.rms_position);
+        assert!(e.rms_position <= 0.08, "RMS position {} m", e.rms_position);
         assert!(
             e.rms_heading_deg <= 1.0,
             "RMS heading {}°",
@@ -103,5 +103,5 @@ fn scan_matching_bounds_the_drift_of_a_slipping_robot() {
     }
     let mean = sum / seeds.len() as f64;
     eprintln!("mean RMS position over {} seeds: {mean:.4} m", seeds.len());
-    assert!(mean <= 0.08, "mean RMS position {mean} m");
+    assert!(mean <= 0.03, "mean RMS position {mean} m");
 }
