@@ -7,7 +7,8 @@
 //! [`Mcl::update`] with the points in the `youBot_center` frame, which
 //! weights the particles by the likelihood field at a subset of the beams'
 //! end points, and resamples (systematic resampling, with a little
-//! roughening) when the effective sample size falls below half.
+//! roughening) when the effective sample size falls below
+//! [`MclConfig::resample_below`].
 //! [`Mcl::estimate`] gives the weighted mean and spread.
 
 use crate::error::{check_finite, EstimationError};
@@ -41,6 +42,12 @@ pub struct MclConfig {
     pub inject_below: f64,
     /// Fraction of particles replaced, see [`MclConfig::inject_below`].
     pub inject_fraction: f64,
+    /// Resample when the effective sample size falls below this fraction
+    /// of the particles. Low (0.05): the weights gather the evidence of
+    /// several scans before the cloud collapses, which keeps a global
+    /// localisation from settling on the first plausible mode (6 → 7 of 10
+    /// starts against 0.5).
+    pub resample_below: f64,
 }
 
 impl Default for MclConfig {
@@ -59,6 +66,7 @@ impl Default for MclConfig {
             beam_weight: 0.2,
             inject_below: -0.5,
             inject_fraction: 0.1,
+            resample_below: 0.05,
         }
     }
 }
@@ -234,7 +242,7 @@ impl Mcl {
             *w /= total;
         }
         let n_eff = 1.0 / self.weights.iter().map(|w| w * w).sum::<f64>();
-        if n_eff < 0.5 * self.particles.len() as f64 {
+        if n_eff < self.config.resample_below * self.particles.len() as f64 {
             self.resample(rng);
         }
         Ok(())
