@@ -5,7 +5,7 @@
 //! ([`crate::ndt`]) rather than Hector's occupancy grid: matching a scan
 //! against interpolated occupancy pulls its points towards cell centres, a
 //! bias of up to half a cell that builds up as the map is extended at the
-//! biased poses (measured: 0.1–0.5 m over a 100 m drive with 5 cm cells),
+//! biased poses (measured: 0.1–0.7 m RMS over a 30 m drive with 5 cm cells),
 //! while point-to-line residuals against each cell's fitted line have none.
 //! Each level has two maps, the second shifted by half a cell, so that a
 //! point near a cell's corner still finds a line (this halved the error:
