@@ -105,9 +105,12 @@ impl Progress {
         let _ = err.flush();
     }
 
-    /// End the line (on a terminal).
+    /// Draw the final count (unless just drawn) and end the line.
     pub fn finish(&mut self) {
-        self.draw();
+        let finished = self.done + self.failed;
+        if finished != self.total || self.last_drawn.is_none() {
+            self.draw();
+        }
         if self.tty && !self.quiet {
             eprintln!();
         }

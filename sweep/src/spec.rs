@@ -275,8 +275,9 @@ fn parse_axes(
             toml::Value::Table(range) => int_range(range, &at)?,
             other => vec![scalar(other, &at)?],
         };
-        for (i, a) in values.iter().enumerate() {
-            if values[..i].iter().any(|b| b.identity() == a.identity()) {
+        let mut seen = std::collections::BTreeSet::new();
+        for a in &values {
+            if !seen.insert(a.identity()) {
                 return Err(format!("{at} lists {} twice", a.display()));
             }
         }

@@ -47,8 +47,29 @@ pub fn rows<'a>(sweep: &'a Sweep, collected: &Collected, groups: &'a [Configurat
     rows
 }
 
-/// A number as the tables print it: 4 decimals (6 in CSV), no `-0`.
-pub fn number(x: f64, decimals: usize) -> String {
+/// Significant digits in `table.md`.
+const SIGNIFICANT: i32 = 4;
+
+/// A number as `table.md` prints it: 4 significant digits (at least 4
+/// decimals below 1, none dropped above), no `-0`.
+pub fn number(x: f64) -> String {
+    if !x.is_finite() {
+        return x.to_string();
+    }
+    // The decade of |x| by comparison, not by a logarithm: exact.
+    let (mut exponent, mut decade) = (0i32, 1.0f64);
+    let a = x.abs();
+    if a > 0.0 {
+        while a >= decade * 10.0 {
+            decade *= 10.0;
+            exponent += 1;
+        }
+        while a < decade && exponent > -300 {
+            decade /= 10.0;
+            exponent -= 1;
+        }
+    }
+    let decimals = (SIGNIFICANT - 1 - exponent).clamp(0, 12).max(if a < 1.0 { 4 } else { 0 }) as usize;
     let s = format!("{x:.decimals$}");
     if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') {
         s[1..].to_string()
@@ -57,8 +78,14 @@ pub fn number(x: f64, decimals: usize) -> String {
     }
 }
 
-fn opt(x: Option<f64>, decimals: usize) -> String {
-    x.map_or(String::new(), |x| number(x, decimals))
+/// A number as the CSV files print it: the shortest text that reads back
+/// as the same `f64`.
+pub fn exact(x: f64) -> String {
+    x.to_string()
+}
+
+fn opt(x: Option<f64>, format: fn(f64) -> String) -> String {
+    x.map_or(String::new(), format)
 }
 
 /// `table.md`.
@@ -100,18 +127,18 @@ fn markdown_row(row: &Row) -> String {
         return format!("| {} | 0/{} | | | | | | |\n", row.metric, row.finished);
     };
     let ci = st.ci95.map_or(String::new(), |(lo, hi)| {
-        format!("{} – {}", number(lo, 4), number(hi, 4))
+        format!("{} – {}", number(lo), number(hi))
     });
     format!(
         "| {} | {}/{} | {} | {} | {ci} | {} | {} | {} |\n",
         row.metric,
         st.n,
         row.finished,
-        number(st.mean, 4),
-        opt(st.sd, 4),
-        number(st.median, 4),
-        number(st.min, 4),
-        number(st.max, 4)
+        number(st.mean),
+        opt(st.sd, number),
+        number(st.median),
+        number(st.min),
+        number(st.max)
     )
 }
 
@@ -174,15 +201,15 @@ pub fn csv(sweep: &Sweep, collected: &Collected, groups: &[Configuration]) -> St
                 "{},{},{},{},{},{},{},{},{},{},{}",
                 st.n,
                 row.finished,
-                number(st.mean, 6),
-                opt(st.sd, 6),
-                opt(st.ci95.map(|c| c.0), 6),
-                opt(st.ci95.map(|c| c.1), 6),
-                number(st.min, 6),
-                number(st.q1, 6),
-                number(st.median, 6),
-                number(st.q3, 6),
-                number(st.max, 6)
+                exact(st.mean),
+                opt(st.sd, exact),
+                opt(st.ci95.map(|c| c.0), exact),
+                opt(st.ci95.map(|c| c.1), exact),
+                exact(st.min),
+                exact(st.q1),
+                exact(st.median),
+                exact(st.q3),
+                exact(st.max)
             ),
         };
         s += &format!(",{},{figures}\n", csv_field(row.metric));
@@ -218,7 +245,7 @@ pub fn runs_csv(sweep: &Sweep, collected: &Collected) -> String {
         }
         s += &format!(",{status}");
         for m in &sweep.report.metrics {
-            s += &format!(",{}", opt(collected.metric(&run.id, m), 6));
+            s += &format!(",{}", opt(collected.metric(&run.id, m), exact));
         }
         s += "\n";
     }
@@ -262,16 +289,22 @@ mod tests {
         let (md, csv, runs) = a;
         assert!(md.contains("## scene=a\n\n3 runs, 3 finished."), "{md}");
         // Run 0 never reached 90 %: T90 over 2 of the 3 runs.
-        assert!(md.contains("| t90_s | 2/3 | 150.0000 |"), "{md}");
-        assert!(csv.contains("\"scene=b,c\",\"b,c\",coverage,3,3,0.940000,"), "{csv}");
+        assert!(md.contains("| t90_s | 2/3 | 150.0 |"), "{md}");
+        assert!(csv.contains("\"scene=b,c\",\"b,c\",coverage,3,3,0.94"), "{csv}");
         assert_eq!(runs.lines().count(), 7);
         assert!(runs.starts_with("id,index,scene,seed,status,coverage,t90_s\n"));
     }
 
     #[test]
     fn numbers_have_one_form() {
-        assert_eq!(number(-0.00001, 4), "0.0000");
-        assert_eq!(number(-0.5, 4), "-0.5000");
-        assert_eq!(number(2.0 / 3.0, 6), "0.666667");
+        assert_eq!(number(-0.0), "0.0000");
+        assert_eq!(number(-0.00001234), "-0.00001234");
+        assert_eq!(number(0.00023456), "0.0002346");
+        assert_eq!(number(-0.5), "-0.5000");
+        assert_eq!(number(4.95543), "4.955");
+        assert_eq!(number(1234.5678), "1235");
+        assert_eq!(number(150.0), "150.0");
+        assert_eq!(exact(2.0 / 3.0), "0.6666666666666666");
+        assert_eq!(exact(60.0), "60");
     }
 }
