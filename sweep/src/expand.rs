@@ -124,7 +124,10 @@ mod tests {
         let runs = expand(&sweep(
             "[axes]\nseed = [1, 2]\nfrontier = [\"thesis\", \"grid\"]\n[fixed]\nmax-sim-time = 60",
         ));
-        let labels: Vec<String> = runs.iter().map(|r| r.label(&["frontier", "seed"])).collect();
+        let labels: Vec<String> = runs
+            .iter()
+            .map(|r| r.label(&["frontier", "seed"]))
+            .collect();
         assert_eq!(
             labels,
             [
@@ -134,7 +137,10 @@ mod tests {
                 "frontier=grid, seed=2"
             ]
         );
-        assert_eq!(runs.iter().map(|r| r.index).collect::<Vec<_>>(), [0, 1, 2, 3]);
+        assert_eq!(
+            runs.iter().map(|r| r.index).collect::<Vec<_>>(),
+            [0, 1, 2, 3]
+        );
         assert_eq!(
             runs[3].args(),
             ["--frontier", "grid", "--max-sim-time", "60", "--seed", "2"]
@@ -170,7 +176,10 @@ mod tests {
         h.update(b"simx-sweep run 1\n--plots\n--scene=thesis_room\n--seed=3\n");
         assert_eq!(runs[0].id, hex16(&h.finalize()));
         assert_eq!(runs[0].id.len(), 16);
-        assert_eq!(runs[0].args(), ["--plots", "--scene", "thesis_room", "--seed", "3"]);
+        assert_eq!(
+            runs[0].args(),
+            ["--plots", "--scene", "thesis_room", "--seed", "3"]
+        );
     }
 
     #[test]

@@ -96,7 +96,11 @@ pub fn help_flags(text: &str) -> BTreeSet<String> {
     let mut flags = BTreeSet::new();
     for word in text.split(|c: char| !(c.is_ascii_alphanumeric() || c == '-' || c == '_')) {
         if let Some(name) = word.strip_prefix("--") {
-            if name.chars().next().is_some_and(|c| c.is_ascii_alphanumeric()) {
+            if name
+                .chars()
+                .next()
+                .is_some_and(|c| c.is_ascii_alphanumeric())
+            {
                 flags.insert(name.to_string());
             }
         }

@@ -84,7 +84,11 @@ impl Collected {
         }
         let mut text = String::new();
         if !self.missing.is_empty() {
-            text += &format!("{} of {} runs missing:\n", self.missing.len(), self.runs.len());
+            text += &format!(
+                "{} of {} runs missing:\n",
+                self.missing.len(),
+                self.runs.len()
+            );
             for r in self.missing.iter().take(50) {
                 text += &format!("  {} #{} {}\n", r.id, r.index, r.args().join(" "));
             }
@@ -170,12 +174,18 @@ mod tests {
         let c = Collected::from_lines(runs.clone(), lines);
         assert_eq!(c.ok.len(), 3);
         assert_eq!(c.failed.keys().collect::<Vec<_>>(), [&id(1)]);
-        assert_eq!(c.missing.iter().map(|r| r.index).collect::<Vec<_>>(), [4, 5]);
+        assert_eq!(
+            c.missing.iter().map(|r| r.index).collect::<Vec<_>>(),
+            [4, 5]
+        );
         assert_eq!(c.duplicates.get(&id(3)), Some(&2));
         assert_eq!(c.strays, 1);
         let e = c.check().unwrap_err().to_string();
         assert!(e.contains("2 of 6 runs missing"), "{e}");
-        assert!(e.contains(&format!("{} #4 --frontier grid --seed 2", id(4))), "{e}");
+        assert!(
+            e.contains(&format!("{} #4 --frontier grid --seed 2", id(4))),
+            "{e}"
+        );
         assert!(e.contains(&format!("{}: 2 lines", id(3))), "{e}");
     }
 

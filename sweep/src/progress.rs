@@ -49,7 +49,9 @@ impl Progress {
         }
         let due = match self.last_drawn {
             None => true,
-            Some(t) => self.tty && t.elapsed() >= Duration::from_millis(100) || t.elapsed() >= LOG_EVERY,
+            Some(t) => {
+                self.tty && t.elapsed() >= Duration::from_millis(100) || t.elapsed() >= LOG_EVERY
+            }
         };
         if due || self.done + self.failed == self.total {
             self.draw();
@@ -72,7 +74,9 @@ impl Progress {
             format_duration((self.total - finished) as f64 / rate)
         };
         let width = 24usize;
-        let filled = (finished * width as u64).checked_div(self.total).unwrap_or(width as u64) as usize;
+        let filled = (finished * width as u64)
+            .checked_div(self.total)
+            .unwrap_or(width as u64) as usize;
         format!(
             "[{}{}] {finished}/{} ({} done, {} failed{}) | {:.2} runs/s | {} left",
             "#".repeat(filled),
@@ -137,7 +141,10 @@ mod tests {
         p.finished(true);
         p.finished(false);
         let line = p.line();
-        assert!(line.starts_with("[############------------] 2/4 (1 done, 1 failed, 2 done before)"), "{line}");
+        assert!(
+            line.starts_with("[############------------] 2/4 (1 done, 1 failed, 2 done before)"),
+            "{line}"
+        );
         assert_eq!(p.counts(), (1, 1));
     }
 

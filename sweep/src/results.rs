@@ -132,7 +132,10 @@ fn complete_len(bytes: &[u8]) -> usize {
 fn parse_lines(bytes: &[u8], path: &Path) -> Result<Vec<ResultLine>> {
     let text = std::str::from_utf8(bytes).map_err(|e| Error::Results {
         path: path.to_path_buf(),
-        line: 1 + bytes[..e.valid_up_to()].iter().filter(|&&b| b == b'\n').count(),
+        line: 1 + bytes[..e.valid_up_to()]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count(),
         message: "not UTF-8".into(),
     })?;
     text.lines()
@@ -194,7 +197,8 @@ pub(crate) mod tests {
     }
 
     fn temp(name: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("simx-sweep-results-{}-{name}", std::process::id()));
+        let dir =
+            std::env::temp_dir().join(format!("simx-sweep-results-{}-{name}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
         dir.join("results-0-of-1.jsonl")
@@ -210,7 +214,10 @@ pub(crate) mod tests {
             f.append(&line("b", Status::Failed)).unwrap();
         }
         let (_, lines) = ResultsFile::open(&path).unwrap();
-        assert_eq!(lines, vec![line("a", Status::Ok), line("b", Status::Failed)]);
+        assert_eq!(
+            lines,
+            vec![line("a", Status::Ok), line("b", Status::Failed)]
+        );
         assert_eq!(read_lines(&path).unwrap().len(), 2);
     }
 
@@ -227,7 +234,11 @@ pub(crate) mod tests {
         let (mut f, lines) = ResultsFile::open(&path).unwrap();
         assert_eq!(lines.len(), 1);
         f.append(&line("c", Status::Ok)).unwrap();
-        let ids: Vec<_> = read_lines(&path).unwrap().into_iter().map(|l| l.id).collect();
+        let ids: Vec<_> = read_lines(&path)
+            .unwrap()
+            .into_iter()
+            .map(|l| l.id)
+            .collect();
         assert_eq!(ids, ["a", "c"]);
     }
 
@@ -245,6 +256,9 @@ pub(crate) mod tests {
         let whole = serde_json::to_string(&line("a", Status::Ok)).unwrap();
         std::fs::write(&path, format!("{whole}\nnot json\n")).unwrap();
         let e = read_lines(&path).unwrap_err().to_string();
-        assert!(e.contains("results-0-of-1.jsonl:2: not a result line"), "{e}");
+        assert!(
+            e.contains("results-0-of-1.jsonl:2: not a result line"),
+            "{e}"
+        );
     }
 }

@@ -103,7 +103,10 @@ pub fn run_all(
         return Err(e);
     }
     let exploration_s = *lock(&shared.exploration_s);
-    let mut progress = shared.progress.into_inner().unwrap_or_else(|e| e.into_inner());
+    let mut progress = shared
+        .progress
+        .into_inner()
+        .unwrap_or_else(|e| e.into_inner());
     progress.finish();
     let (done, failed) = progress.counts();
     Ok(Outcome {
@@ -176,7 +179,10 @@ fn execute(run: &Run, config: &RunConfig, interrupt: &Interrupt) -> Result<Optio
         .stderr(stderr)
         .spawn()
         .map_err(|e| {
-            Error::Explorer(format!("cannot start {}: {e}", config.explorer.path.display()))
+            Error::Explorer(format!(
+                "cannot start {}: {e}",
+                config.explorer.path.display()
+            ))
         })?;
     if !interrupt.started(child.id()) {
         let _ = child.kill();
@@ -239,7 +245,9 @@ fn result_line(
 }
 
 /// The options as JSON values, by flag name.
-pub fn json_options(options: &BTreeMap<String, OptionValue>) -> BTreeMap<String, serde_json::Value> {
+pub fn json_options(
+    options: &BTreeMap<String, OptionValue>,
+) -> BTreeMap<String, serde_json::Value> {
     options
         .iter()
         .map(|(k, v)| (k.clone(), serde_json::to_value(v).unwrap_or_default()))
@@ -247,7 +255,12 @@ pub fn json_options(options: &BTreeMap<String, OptionValue>) -> BTreeMap<String,
 }
 
 fn versions(run: &Run, config: &RunConfig, summary: Option<&serde_json::Value>) -> Versions {
-    let field = |name: &str| summary.and_then(|s| s.get(name)).filter(|v| !v.is_null()).cloned();
+    let field = |name: &str| {
+        summary
+            .and_then(|s| s.get(name))
+            .filter(|v| !v.is_null())
+            .cloned()
+    };
     let scene = field("scene_version")
         .map(|v| v.as_str().map_or(v.to_string(), String::from))
         .or_else(|| scene_file_hash(run, &config.cwd));

@@ -103,7 +103,11 @@ pub fn run_shard(
         .into_iter()
         .filter(|r| shard.holds(r.index))
         .collect();
-    let todo: Vec<Run> = mine.iter().filter(|r| !done.contains(&r.id)).cloned().collect();
+    let todo: Vec<Run> = mine
+        .iter()
+        .filter(|r| !done.contains(&r.id))
+        .cloned()
+        .collect();
     let already_done = (mine.len() - todo.len()) as u64;
     let progress = Progress::new(todo.len() as u64, already_done, config.quiet);
     let outcome = run_all(&todo, config, &mut file, progress, interrupt)?;

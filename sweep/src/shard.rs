@@ -51,27 +51,37 @@ impl Shard {
     /// `count` or else `SLURM_ARRAY_TASK_COUNT`, or Kubernetes'
     /// `JOB_COMPLETION_INDEX` with `count` (its Job's `completions`), which
     /// Kubernetes does not put in the environment. `None` outside an array.
-    pub fn from_env(env: impl Fn(&str) -> Option<String>, count: Option<u64>) -> Result<Option<Shard>> {
+    pub fn from_env(
+        env: impl Fn(&str) -> Option<String>,
+        count: Option<u64>,
+    ) -> Result<Option<Shard>> {
         let number = |var: &str| -> Result<Option<u64>> {
             match env(var) {
                 None => Ok(None),
-                Some(v) => v.trim().parse().map(Some).map_err(|_| {
-                    Error::Shard(format!("{var}={v:?} is not a number"))
-                }),
+                Some(v) => v
+                    .trim()
+                    .parse()
+                    .map(Some)
+                    .map_err(|_| Error::Shard(format!("{var}={v:?} is not a number"))),
             }
         };
         if let Some(task) = number("SLURM_ARRAY_TASK_ID")? {
             let count = match count {
                 Some(c) => c,
                 None => number("SLURM_ARRAY_TASK_COUNT")?.ok_or_else(|| {
-                    Error::Shard("SLURM_ARRAY_TASK_ID is set but not the count: give --shard-count".into())
+                    Error::Shard(
+                        "SLURM_ARRAY_TASK_ID is set but not the count: give --shard-count".into(),
+                    )
                 })?,
             };
             return Shard::new(task, count).map(Some);
         }
         if let Some(index) = number("JOB_COMPLETION_INDEX")? {
             let count = count.ok_or_else(|| {
-                Error::Shard("JOB_COMPLETION_INDEX is set: give --shard-count (the Job's completions)".into())
+                Error::Shard(
+                    "JOB_COMPLETION_INDEX is set: give --shard-count (the Job's completions)"
+                        .into(),
+                )
             })?;
             return Shard::new(index, count).map(Some);
         }
@@ -105,7 +115,11 @@ mod tests {
     use super::*;
 
     fn env<'a>(vars: &'a [(&'a str, &'a str)]) -> impl Fn(&str) -> Option<String> + 'a {
-        move |k: &str| vars.iter().find(|(n, _)| *n == k).map(|(_, v)| v.to_string())
+        move |k: &str| {
+            vars.iter()
+                .find(|(n, _)| *n == k)
+                .map(|(_, v)| v.to_string())
+        }
     }
 
     #[test]
@@ -126,7 +140,10 @@ mod tests {
     #[test]
     fn shard_text_is_checked() {
         assert_eq!(Shard::parse("2/4").unwrap(), Shard { index: 2, count: 4 });
-        assert!(Shard::parse("4/4").unwrap_err().to_string().contains("--array=0-3"));
+        assert!(Shard::parse("4/4")
+            .unwrap_err()
+            .to_string()
+            .contains("--array=0-3"));
         assert!(Shard::parse("0/0").is_err());
         assert!(Shard::parse("1").is_err());
         assert!(Shard::parse("a/2").is_err());
@@ -134,15 +151,33 @@ mod tests {
 
     #[test]
     fn the_shard_comes_from_slurm_or_kubernetes() {
-        let slurm = env(&[("SLURM_ARRAY_TASK_ID", "3"), ("SLURM_ARRAY_TASK_COUNT", "4")]);
-        assert_eq!(Shard::from_env(&slurm, None).unwrap(), Some(Shard { index: 3, count: 4 }));
+        let slurm = env(&[
+            ("SLURM_ARRAY_TASK_ID", "3"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+        ]);
+        assert_eq!(
+            Shard::from_env(&slurm, None).unwrap(),
+            Some(Shard { index: 3, count: 4 })
+        );
         // A task resubmitted alone (--array=3) counts 1 task: the count given wins.
-        let again = env(&[("SLURM_ARRAY_TASK_ID", "3"), ("SLURM_ARRAY_TASK_COUNT", "1")]);
-        assert_eq!(Shard::from_env(&again, Some(4)).unwrap(), Some(Shard { index: 3, count: 4 }));
+        let again = env(&[
+            ("SLURM_ARRAY_TASK_ID", "3"),
+            ("SLURM_ARRAY_TASK_COUNT", "1"),
+        ]);
+        assert_eq!(
+            Shard::from_env(&again, Some(4)).unwrap(),
+            Some(Shard { index: 3, count: 4 })
+        );
         assert!(Shard::from_env(&again, None).is_err());
         let k8s = env(&[("JOB_COMPLETION_INDEX", "1")]);
-        assert_eq!(Shard::from_env(&k8s, Some(2)).unwrap(), Some(Shard { index: 1, count: 2 }));
-        assert!(Shard::from_env(&k8s, None).unwrap_err().to_string().contains("--shard-count"));
+        assert_eq!(
+            Shard::from_env(&k8s, Some(2)).unwrap(),
+            Some(Shard { index: 1, count: 2 })
+        );
+        assert!(Shard::from_env(&k8s, None)
+            .unwrap_err()
+            .to_string()
+            .contains("--shard-count"));
         assert_eq!(Shard::from_env(env(&[]), None).unwrap(), None);
         assert!(Shard::from_env(env(&[]), Some(4)).is_err());
         assert!(Shard::from_env(env(&[("SLURM_ARRAY_TASK_ID", "x")]), Some(4)).is_err());

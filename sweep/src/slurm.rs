@@ -75,7 +75,9 @@ fn common_args(params: &SlurmParams) -> String {
 /// The submission script.
 pub fn batch_script(params: &SlurmParams) -> String {
     let last = params.shards - 1;
-    let throttle = params.max_parallel.map_or(String::new(), |k| format!("%{k}"));
+    let throttle = params
+        .max_parallel
+        .map_or(String::new(), |k| format!("%{k}"));
     let run = format!(
         "exec {} run {} --results {} --shard-count {} --explore {}",
         quoted(&params.sweep_bin),
@@ -84,8 +86,15 @@ pub fn batch_script(params: &SlurmParams) -> String {
         params.shards,
         quoted(&params.explore)
     );
-    let merge = format!("exec {} merge {}", quoted(&params.sweep_bin), quoted(&params.results));
-    let mem = params.mem.as_ref().map_or(String::new(), |m| format!(" --mem={}", shell_quote(m)));
+    let merge = format!(
+        "exec {} merge {}",
+        quoted(&params.sweep_bin),
+        quoted(&params.results)
+    );
+    let mem = params
+        .mem
+        .as_ref()
+        .map_or(String::new(), |m| format!(" --mem={}", shell_quote(m)));
     let mut s = String::new();
     let _ = write!(
         s,
@@ -164,14 +173,21 @@ mod tests {
         assert!(s.contains("--dependency=\"$depend\""), "{s}");
         assert!(s.contains(r#"depend="afterok:$array""#), "{s}");
         assert!(s.contains("--shard-count 4"), "{s}");
-        assert!(s.contains("--partition='debug' --time='01:00:00' '--account=lab'"), "{s}");
+        assert!(
+            s.contains("--partition='debug' --time='01:00:00' '--account=lab'"),
+            "{s}"
+        );
         let check = std::process::Command::new("bash")
             .arg("-n")
             .arg("-c")
             .arg(&s)
             .output()
             .expect("bash runs");
-        assert!(check.status.success(), "{}", String::from_utf8_lossy(&check.stderr));
+        assert!(
+            check.status.success(),
+            "{}",
+            String::from_utf8_lossy(&check.stderr)
+        );
     }
 
     #[test]

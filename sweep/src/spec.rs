@@ -164,7 +164,9 @@ impl Sweep {
             ))
         })?;
         if runs == 0 {
-            return Err(fail("an axis has no values, so the sweep has no runs".into()));
+            return Err(fail(
+                "an axis has no values, so the sweep has no runs".into(),
+            ));
         }
         Ok(sweep)
     }
@@ -241,9 +243,7 @@ fn scalar(v: &toml::Value, at: &str) -> std::result::Result<OptionValue, String>
         toml::Value::Float(f) if f.is_finite() => Ok(OptionValue::Float(*f)),
         toml::Value::Float(f) => Err(format!("{at}: {f} is not a finite number")),
         toml::Value::Boolean(b) => Ok(OptionValue::Bool(*b)),
-        _ => Err(format!(
-            "{at}: a value is a string, a number or a boolean"
-        )),
+        _ => Err(format!("{at}: a value is a string, a number or a boolean")),
     }
 }
 
@@ -293,7 +293,10 @@ fn int_range(range: &toml::Table, at: &str) -> std::result::Result<Vec<OptionVal
         None => Ok(None),
         Some(_) => Err(format!("{at}.{k} must be an integer")),
     };
-    if let Some(k) = range.keys().find(|k| !["from", "to", "step"].contains(&k.as_str())) {
+    if let Some(k) = range
+        .keys()
+        .find(|k| !["from", "to", "step"].contains(&k.as_str()))
+    {
         return Err(format!("{at}: unknown key {k:?} (from, to, step)"));
     }
     let (from, to) = match (get("from")?, get("to")?) {
@@ -347,7 +350,10 @@ fn parse_report(
 ) -> std::result::Result<Report, String> {
     let empty = toml::Table::new();
     let t = t.unwrap_or(&empty);
-    if let Some(k) = t.keys().find(|k| !["metrics", "replicates"].contains(&k.as_str())) {
+    if let Some(k) = t
+        .keys()
+        .find(|k| !["metrics", "replicates"].contains(&k.as_str()))
+    {
         return Err(format!("[report] unknown key {k:?} (metrics, replicates)"));
     }
     let metrics = match t.get("metrics") {
@@ -401,7 +407,11 @@ mod tests {
         assert_eq!(s.name.as_deref(), Some("t"));
         assert_eq!(
             s.axes["seed"],
-            vec![OptionValue::Int(1), OptionValue::Int(5), OptionValue::Int(9)]
+            vec![
+                OptionValue::Int(1),
+                OptionValue::Int(5),
+                OptionValue::Int(9)
+            ]
         );
         assert!(s.axes.contains_key("frontier"));
         assert_eq!(s.fixed["max-sim-time"].arg_text().as_deref(), Some("60"));
@@ -421,14 +431,15 @@ mod tests {
         assert!(message("[axes]\nseed = { from = 3, to = 1 }").contains("below from"));
         assert!(message("[axes]\nseed = [{ a = 1 }]").contains("a string, a number"));
         assert!(message("[axes]\n\"a b\" = [1]").contains("not a flag name"));
-        assert!(message("[axes]\nseed = [1]\n[report]\nreplicates = [\"x\"]")
-            .contains("not an axis"));
+        assert!(
+            message("[axes]\nseed = [1]\n[report]\nreplicates = [\"x\"]").contains("not an axis")
+        );
         assert!(message("[axes]\nseed = [1, 2\n").contains("sweep.toml"));
         assert!(message("[axes]\nseed = { from = 0, to = 9999999999 }").contains("more than"));
-        assert!(message(
-            "[axes]\na = { from = 1, to = 10000 }\nb = { from = 1, to = 10000 }"
-        )
-        .contains("split the sweep"));
+        assert!(
+            message("[axes]\na = { from = 1, to = 10000 }\nb = { from = 1, to = 10000 }")
+                .contains("split the sweep")
+        );
     }
 
     #[test]

@@ -26,10 +26,18 @@ pub struct Row<'a> {
 }
 
 /// Every configuration × metric, in order.
-pub fn rows<'a>(sweep: &'a Sweep, collected: &Collected, groups: &'a [Configuration]) -> Vec<Row<'a>> {
+pub fn rows<'a>(
+    sweep: &'a Sweep,
+    collected: &Collected,
+    groups: &'a [Configuration],
+) -> Vec<Row<'a>> {
     let mut rows = Vec::new();
     for g in groups {
-        let finished = g.runs.iter().filter(|r| collected.ok.contains_key(&r.id)).count();
+        let finished = g
+            .runs
+            .iter()
+            .filter(|r| collected.ok.contains_key(&r.id))
+            .count();
         for metric in &sweep.report.metrics {
             let values: Vec<f64> = g
                 .runs
@@ -69,7 +77,9 @@ pub fn number(x: f64) -> String {
             exponent -= 1;
         }
     }
-    let decimals = (SIGNIFICANT - 1 - exponent).clamp(0, 12).max(if a < 1.0 { 4 } else { 0 }) as usize;
+    let decimals = (SIGNIFICANT - 1 - exponent)
+        .clamp(0, 12)
+        .max(if a < 1.0 { 4 } else { 0 }) as usize;
     let s = format!("{x:.decimals$}");
     if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') {
         s[1..].to_string()
@@ -109,9 +119,21 @@ pub fn markdown(sweep: &Sweep, collected: &Collected, groups: &[Configuration]) 
     let _ = writeln!(s, "{}\n", provenance(collected));
     let all = rows(sweep, collected, groups);
     for g in groups {
-        let title = if g.label.is_empty() { "all runs" } else { &g.label };
-        let finished = g.runs.iter().filter(|r| collected.ok.contains_key(&r.id)).count();
-        let _ = writeln!(s, "## {title}\n\n{} runs, {finished} finished.\n", g.runs.len());
+        let title = if g.label.is_empty() {
+            "all runs"
+        } else {
+            &g.label
+        };
+        let finished = g
+            .runs
+            .iter()
+            .filter(|r| collected.ok.contains_key(&r.id))
+            .count();
+        let _ = writeln!(
+            s,
+            "## {title}\n\n{} runs, {finished} finished.\n",
+            g.runs.len()
+        );
         s += "| metric | n | mean | sd | 95 % interval | median | min | max |\n";
         s += "|---|--:|--:|--:|:-:|--:|--:|--:|\n";
         for row in all.iter().filter(|r| std::ptr::eq(r.configuration, g)) {
@@ -153,7 +175,11 @@ fn provenance(collected: &Collected) -> String {
             Some(version) => format!("{} ({version})", v.explorer_sha256),
             None => v.explorer_sha256.clone(),
         });
-        records.insert(v.record_format.as_ref().map_or("not reported".into(), |r| r.to_string()));
+        records.insert(
+            v.record_format
+                .as_ref()
+                .map_or("not reported".into(), |r| r.to_string()),
+        );
         scenes.insert(v.scene.clone().unwrap_or_else(|| "not reported".into()));
     }
     let list = |set: &BTreeSet<String>| set.iter().cloned().collect::<Vec<_>>().join(", ");
@@ -271,14 +297,23 @@ mod tests {
             .iter()
             .map(|&k| {
                 let mut l = line(&runs[k].id, Status::Ok);
-                let t90 = if k == 0 { serde_json::Value::Null } else { (100.0 * k as f64).into() };
-                l.summary = Some(serde_json::json!({"coverage": 0.9 + 0.01 * k as f64, "t90_s": t90}));
+                let t90 = if k == 0 {
+                    serde_json::Value::Null
+                } else {
+                    (100.0 * k as f64).into()
+                };
+                l.summary =
+                    Some(serde_json::json!({"coverage": 0.9 + 0.01 * k as f64, "t90_s": t90}));
                 l
             })
             .collect();
         let c = Collected::from_lines(runs, lines);
         let groups = c.configurations(&sweep);
-        (markdown(&sweep, &c, &groups), csv(&sweep, &c, &groups), runs_csv(&sweep, &c))
+        (
+            markdown(&sweep, &c, &groups),
+            csv(&sweep, &c, &groups),
+            runs_csv(&sweep, &c),
+        )
     }
 
     #[test]
@@ -290,7 +325,10 @@ mod tests {
         assert!(md.contains("## scene=a\n\n3 runs, 3 finished."), "{md}");
         // Run 0 never reached 90 %: T90 over 2 of the 3 runs.
         assert!(md.contains("| t90_s | 2/3 | 150.0 |"), "{md}");
-        assert!(csv.contains("\"scene=b,c\",\"b,c\",coverage,3,3,0.94"), "{csv}");
+        assert!(
+            csv.contains("\"scene=b,c\",\"b,c\",coverage,3,3,0.94"),
+            "{csv}"
+        );
         assert_eq!(runs.lines().count(), 7);
         assert!(runs.starts_with("id,index,scene,seed,status,coverage,t90_s\n"));
     }

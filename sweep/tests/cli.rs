@@ -111,22 +111,53 @@ fn sharded_and_local_merges_are_byte_identical() {
     let f = file.to_str().unwrap();
     let local = e.dir.join("local");
     let sharded = e.dir.join("sharded");
-    ok(&e.run(&["run", f, "--results", local.to_str().unwrap(), "--jobs", "2", "--quiet"]));
+    ok(&e.run(&[
+        "run",
+        f,
+        "--results",
+        local.to_str().unwrap(),
+        "--jobs",
+        "2",
+        "--quiet",
+    ]));
     // Shards in reverse order, with different --jobs: order must not matter.
     for (i, jobs) in [(2, "1"), (0, "3"), (1, "2")] {
         let shard = format!("{i}/3");
-        ok(&e.run(&["run", f, "--results", sharded.to_str().unwrap(), "--shard", &shard, "--jobs", jobs, "--quiet"]));
+        ok(&e.run(&[
+            "run",
+            f,
+            "--results",
+            sharded.to_str().unwrap(),
+            "--shard",
+            &shard,
+            "--jobs",
+            jobs,
+            "--quiet",
+        ]));
     }
     assert_eq!(line_count(&sharded), 24);
     ok(&merge(&local));
     ok(&merge(&sharded));
-    for name in ["table.md", "table.csv", "runs.csv", "coverage.png", "box-coverage.png", "box-t90_s.png"] {
+    for name in [
+        "table.md",
+        "table.csv",
+        "runs.csv",
+        "coverage.png",
+        "box-coverage.png",
+        "box-t90_s.png",
+    ] {
         let a = std::fs::read(local.join("merged").join(name)).unwrap();
         let b = std::fs::read(sharded.join("merged").join(name)).unwrap();
-        assert!(a == b, "{name} differs between the local and the sharded merge");
+        assert!(
+            a == b,
+            "{name} differs between the local and the sharded merge"
+        );
     }
     let table = std::fs::read_to_string(local.join("merged/table.md")).unwrap();
-    assert!(table.contains("## frontier=thesis, scene=thesis_room\n\n6 runs, 6 finished."), "{table}");
+    assert!(
+        table.contains("## frontier=thesis, scene=thesis_room\n\n6 runs, 6 finished."),
+        "{table}"
+    );
     // Seed 3 never reaches 90 %: T90 over 5 of the 6 runs.
     assert!(table.contains("| t90_s | 5/6 |"), "{table}");
 }
@@ -137,7 +168,15 @@ fn a_terminated_shard_resumes_without_losing_or_doubling_runs() {
     let file = e.sweep("s.toml", SWEEP);
     let results = e.dir.join("r");
     let mut child = e
-        .command(&["run", file.to_str().unwrap(), "--results", results.to_str().unwrap(), "--jobs", "2", "--quiet"])
+        .command(&[
+            "run",
+            file.to_str().unwrap(),
+            "--results",
+            results.to_str().unwrap(),
+            "--jobs",
+            "2",
+            "--quiet",
+        ])
         .env("FAKE_SLEEP", "0.2")
         .stderr(Stdio::null())
         .spawn()
@@ -158,18 +197,39 @@ fn a_terminated_shard_resumes_without_losing_or_doubling_runs() {
     let done = line_count(&results);
     assert!((4..24).contains(&done), "{done} lines after the stop");
     let text = std::fs::read_to_string(results.join("results-0-of-1.jsonl")).unwrap();
-    assert!(text.ends_with('\n') && text.lines().all(|l| l.ends_with('}')), "no partial line");
+    assert!(
+        text.ends_with('\n') && text.lines().all(|l| l.ends_with('}')),
+        "no partial line"
+    );
     let incomplete = merge(&results);
     assert!(!incomplete.status.success());
     let why = String::from_utf8_lossy(&incomplete.stderr);
-    assert!(why.contains(&format!("{} of 24 runs missing", 24 - done)), "{why}");
+    assert!(
+        why.contains(&format!("{} of 24 runs missing", 24 - done)),
+        "{why}"
+    );
     // Start again: the rest only.
-    let err = ok(&e.run(&["run", file.to_str().unwrap(), "--results", results.to_str().unwrap(), "--quiet"]));
-    assert!(err.contains(&format!("{done} done before, {} done now", 24 - done)), "{err}");
+    let err = ok(&e.run(&[
+        "run",
+        file.to_str().unwrap(),
+        "--results",
+        results.to_str().unwrap(),
+        "--quiet",
+    ]));
+    assert!(
+        err.contains(&format!("{done} done before, {} done now", 24 - done)),
+        "{err}"
+    );
     assert_eq!(line_count(&results), 24);
     ok(&merge(&results));
     // A third start has nothing to do.
-    let err = ok(&e.run(&["run", file.to_str().unwrap(), "--results", results.to_str().unwrap(), "--quiet"]));
+    let err = ok(&e.run(&[
+        "run",
+        file.to_str().unwrap(),
+        "--results",
+        results.to_str().unwrap(),
+        "--quiet",
+    ]));
     assert!(err.contains("24 done before, 0 done now"), "{err}");
 }
 
@@ -182,31 +242,46 @@ fn a_torn_last_line_is_cut_and_the_run_done_again() {
     ok(&e.run(&["run", file.to_str().unwrap(), "--results", r, "--quiet"]));
     let path = results.join("results-0-of-1.jsonl");
     let text = std::fs::read_to_string(&path).unwrap();
-    let keep = text.lines().take(2).map(|l| format!("{l}\n")).collect::<String>();
+    let keep = text
+        .lines()
+        .take(2)
+        .map(|l| format!("{l}\n"))
+        .collect::<String>();
     let torn = &text.lines().nth(2).unwrap()[..30];
     std::fs::write(&path, format!("{keep}{torn}")).unwrap();
     let err = ok(&e.run(&["run", file.to_str().unwrap(), "--results", r, "--quiet"]));
     assert!(err.contains("2 done before, 1 done now"), "{err}");
     let text = std::fs::read_to_string(&path).unwrap();
     assert_eq!(text.lines().count(), 3);
-    assert!(text.lines().all(|l| l.starts_with("{\"id\"") && l.ends_with('}')));
+    assert!(text
+        .lines()
+        .all(|l| l.starts_with("{\"id\"") && l.ends_with('}')));
     ok(&merge(&results));
 }
 
 #[test]
 fn failed_runs_are_recorded_listed_and_tried_again() {
     let e = env("failed");
-    let file = e.sweep("s.toml", "[axes]\nseed = [1, 2]\nscene = [\"thesis_room\", \"bad\"]");
+    let file = e.sweep(
+        "s.toml",
+        "[axes]\nseed = [1, 2]\nscene = [\"thesis_room\", \"bad\"]",
+    );
     let results = e.dir.join("r");
     let r = results.to_str().unwrap();
     let err = ok(&e.run(&["run", file.to_str().unwrap(), "--results", r, "--quiet"]));
     assert!(err.contains("2 done now, 2 failed"), "{err}");
     ok(&merge(&results));
     let failed = std::fs::read_to_string(results.join("merged/failed.txt")).unwrap();
-    assert!(failed.contains("unknown scene \\\"bad\\\"") || failed.contains("unknown scene \"bad\""), "{failed}");
+    assert!(
+        failed.contains("unknown scene \\\"bad\\\"") || failed.contains("unknown scene \"bad\""),
+        "{failed}"
+    );
     assert!(failed.contains("--scene bad --seed 1"), "{failed}");
     let table = std::fs::read_to_string(results.join("merged/table.md")).unwrap();
-    assert!(table.contains("## scene=bad\n\n2 runs, 0 finished."), "{table}");
+    assert!(
+        table.contains("## scene=bad\n\n2 runs, 0 finished."),
+        "{table}"
+    );
     // Started again, the failed runs are tried again (and fail again).
     let err = ok(&e.run(&["run", file.to_str().unwrap(), "--results", r, "--quiet"]));
     assert!(err.contains("2 done before, 0 done now, 2 failed"), "{err}");
@@ -224,12 +299,31 @@ fn unknown_flags_and_other_sweeps_are_refused_before_running() {
     let a = e.sweep("a.toml", "[axes]\nseed = [1, 2]");
     let b = e.sweep("b.toml", "[axes]\nseed = [1, 2, 3]");
     let r = e.dir.join("shared");
-    ok(&e.run(&["run", a.to_str().unwrap(), "--results", r.to_str().unwrap(), "--quiet"]));
-    let out = e.run(&["run", b.to_str().unwrap(), "--results", r.to_str().unwrap(), "--quiet"]);
+    ok(&e.run(&[
+        "run",
+        a.to_str().unwrap(),
+        "--results",
+        r.to_str().unwrap(),
+        "--quiet",
+    ]));
+    let out = e.run(&[
+        "run",
+        b.to_str().unwrap(),
+        "--results",
+        r.to_str().unwrap(),
+        "--quiet",
+    ]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("holds results of a different sweep"), "{err}");
     // Extending the sweep on purpose keeps the two runs done.
-    let err = ok(&e.run(&["run", b.to_str().unwrap(), "--results", r.to_str().unwrap(), "--replace-sweep", "--quiet"]));
+    let err = ok(&e.run(&[
+        "run",
+        b.to_str().unwrap(),
+        "--results",
+        r.to_str().unwrap(),
+        "--replace-sweep",
+        "--quiet",
+    ]));
     assert!(err.contains("2 done before, 1 done now"), "{err}");
 }
 
@@ -240,21 +334,51 @@ fn the_shard_comes_from_the_array_task() {
     let results = e.dir.join("r");
     for task in ["1", "0"] {
         let out = e
-            .command(&["run", file.to_str().unwrap(), "--results", results.to_str().unwrap(), "--shard-count", "2", "--quiet"])
+            .command(&[
+                "run",
+                file.to_str().unwrap(),
+                "--results",
+                results.to_str().unwrap(),
+                "--shard-count",
+                "2",
+                "--quiet",
+            ])
             .env("SLURM_ARRAY_TASK_ID", task)
             .env("SLURM_ARRAY_TASK_COUNT", "1")
             .output()
             .unwrap();
         ok(&out);
     }
-    assert!(results.join("results-0-of-2.jsonl").exists() && results.join("results-1-of-2.jsonl").exists());
-    let count = |f: &str| std::fs::read_to_string(results.join(f)).unwrap().lines().count();
-    assert_eq!((count("results-0-of-2.jsonl"), count("results-1-of-2.jsonl")), (3, 2));
+    assert!(
+        results.join("results-0-of-2.jsonl").exists()
+            && results.join("results-1-of-2.jsonl").exists()
+    );
+    let count = |f: &str| {
+        std::fs::read_to_string(results.join(f))
+            .unwrap()
+            .lines()
+            .count()
+    };
+    assert_eq!(
+        (count("results-0-of-2.jsonl"), count("results-1-of-2.jsonl")),
+        (3, 2)
+    );
     let out = e
-        .command(&["run", file.to_str().unwrap(), "--results", results.to_str().unwrap(), "--shard-count", "2", "--quiet"])
+        .command(&[
+            "run",
+            file.to_str().unwrap(),
+            "--results",
+            results.to_str().unwrap(),
+            "--shard-count",
+            "2",
+            "--quiet",
+        ])
         .env("JOB_COMPLETION_INDEX", "2")
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success() && err.contains("numbered 0 to 1"), "{err}");
+    assert!(
+        !out.status.success() && err.contains("numbered 0 to 1"),
+        "{err}"
+    );
 }

@@ -87,7 +87,12 @@ impl Axes {
         c.text(title, (self.left, self.top - 24), Anchor::Left, BLACK);
         c.text(y_label, (self.left, self.top - 10), Anchor::Left, BLACK);
         let below = self.top + self.height + 28;
-        c.text(x_label, (self.left + self.width / 2, below), Anchor::Centre, BLACK);
+        c.text(
+            x_label,
+            (self.left + self.width / 2, below),
+            Anchor::Centre,
+            BLACK,
+        );
     }
 }
 
@@ -132,7 +137,11 @@ pub fn legend(c: &mut Canvas, labels: &[String], left: i32, top: i32) {
     for (k, label) in labels.iter().enumerate().take(MAX_LEGEND) {
         let y = top + k as i32 * (CHAR.1 + 4) + 6;
         c.rect((left, y - 4), (14, 9), colour(k), true);
-        let text = format!("{}: {}", k + 1, if label.is_empty() { "all runs" } else { label });
+        let text = format!(
+            "{}: {}",
+            k + 1,
+            if label.is_empty() { "all runs" } else { label }
+        );
         c.text(&ascii(&text), (left + 20, y), Anchor::Left, BLACK);
     }
     if labels.len() > MAX_LEGEND {
@@ -145,7 +154,13 @@ pub fn legend(c: &mut Canvas, labels: &[String], left: i32, top: i32) {
 /// Text the font can draw: other characters become `?`.
 pub fn ascii(text: &str) -> String {
     text.chars()
-        .map(|ch| if ch.is_ascii() && !ch.is_ascii_control() { ch } else { '?' })
+        .map(|ch| {
+            if ch.is_ascii() && !ch.is_ascii_control() {
+                ch
+            } else {
+                '?'
+            }
+        })
         .collect()
 }
 
@@ -155,17 +170,33 @@ mod tests {
 
     #[test]
     fn ticks_are_round() {
-        assert_eq!(nice_ticks(0.0, 1.0, 6), (vec![0.0, 0.2, 0.4, 0.6000000000000001, 0.8, 1.0], 1));
+        assert_eq!(
+            nice_ticks(0.0, 1.0, 6),
+            (vec![0.0, 0.2, 0.4, 0.6000000000000001, 0.8, 1.0], 1)
+        );
         let (t, d) = nice_ticks(0.0, 600.0, 8);
-        assert_eq!((t.first(), t.last(), t.len(), d), (Some(&0.0), Some(&600.0), 7, 0));
+        assert_eq!(
+            (t.first(), t.last(), t.len(), d),
+            (Some(&0.0), Some(&600.0), 7, 0)
+        );
         let (t, _) = nice_ticks(0.013, 0.0171, 6);
-        assert!(t.iter().all(|&x| (0.013..=0.0171).contains(&x)) && t.len() >= 3, "{t:?}");
+        assert!(
+            t.iter().all(|&x| (0.013..=0.0171).contains(&x)) && t.len() >= 3,
+            "{t:?}"
+        );
         assert_eq!(nice_ticks(1.0, 1.0, 6).0, vec![1.0]);
     }
 
     #[test]
     fn axes_map_values_to_pixels() {
-        let a = Axes { left: 10, top: 20, width: 100, height: 50, x: (0.0, 10.0), y: (0.0, 1.0) };
+        let a = Axes {
+            left: 10,
+            top: 20,
+            width: 100,
+            height: 50,
+            x: (0.0, 10.0),
+            y: (0.0, 1.0),
+        };
         assert_eq!((a.px(0.0), a.px(10.0), a.px(5.0)), (10, 110, 60));
         assert_eq!((a.py(0.0), a.py(1.0)), (70, 20));
     }

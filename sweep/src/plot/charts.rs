@@ -83,7 +83,11 @@ fn shade(c: &mut Canvas, axes: &Axes, times: &[f64], band: &[(f64, f64)], col: C
     for w in 0..times.len().saturating_sub(1) {
         let (x0, x1) = (axes.px(times[w]), axes.px(times[w + 1]));
         for x in x0..x1.max(x0 + 1) {
-            let f = if x1 > x0 { (x - x0) as f64 / (x1 - x0) as f64 } else { 0.0 };
+            let f = if x1 > x0 {
+                (x - x0) as f64 / (x1 - x0) as f64
+            } else {
+                0.0
+            };
             let lo = band[w].0 + f * (band[w + 1].0 - band[w].0);
             let hi = band[w].1 + f * (band[w + 1].1 - band[w].1);
             for y in axes.py(hi.min(axes.y.1))..=axes.py(lo.max(axes.y.0)) {
@@ -100,7 +104,9 @@ pub fn box_chart(title: &str, y_label: &str, values: &[Vec<f64>], labels: &[Stri
     let height = TOP + PLOT_HEIGHT + BELOW + legend_height(labels.len());
     let mut c = Canvas::new(WIDTH as u32, height as u32);
     let all = values.iter().flatten().copied().filter(|v| v.is_finite());
-    let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+        (a.min(v), b.max(v))
+    });
     let (lo, hi) = match (lo.is_finite(), hi > lo) {
         (false, _) => (0.0, 1.0),
         (true, true) => (lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo)),
@@ -118,7 +124,12 @@ pub fn box_chart(title: &str, y_label: &str, values: &[Vec<f64>], labels: &[Stri
     axes.draw(&mut c, title, "configuration", y_label, false);
     for (k, v) in values.iter().enumerate() {
         let centre = axes.px(k as f64 + 0.5);
-        c.text(&(k + 1).to_string(), (centre, TOP + PLOT_HEIGHT + 12), Anchor::Centre, BLACK);
+        c.text(
+            &(k + 1).to_string(),
+            (centre, TOP + PLOT_HEIGHT + 12),
+            Anchor::Centre,
+            BLACK,
+        );
         let half = ((axes.px(1.0) - axes.px(0.0)) / 4).clamp(1, 40);
         one_box(&mut c, &axes, v, centre, half, colour(k));
     }
@@ -135,15 +146,45 @@ fn one_box(c: &mut Canvas, axes: &Axes, values: &[f64], centre: i32, half: i32, 
     let (q1, med, q3) = (quantile(&v, 0.25), quantile(&v, 0.5), quantile(&v, 0.75));
     let fence = 1.5 * (q3 - q1);
     let low = v.iter().copied().find(|&x| x >= q1 - fence).unwrap_or(q1);
-    let high = v.iter().rev().copied().find(|&x| x <= q3 + fence).unwrap_or(q3);
+    let high = v
+        .iter()
+        .rev()
+        .copied()
+        .find(|&x| x <= q3 + fence)
+        .unwrap_or(q3);
     let (top, bottom) = (axes.py(q3), axes.py(q1));
-    c.rect((centre - half, top), ((2 * half) as u32, (bottom - top).max(1) as u32), blend_white(col), true);
-    c.rect((centre - half, top), ((2 * half) as u32, (bottom - top).max(1) as u32), col, false);
-    c.line((centre - half, axes.py(med)), (centre + half, axes.py(med)), BLACK, 2);
+    c.rect(
+        (centre - half, top),
+        ((2 * half) as u32, (bottom - top).max(1) as u32),
+        blend_white(col),
+        true,
+    );
+    c.rect(
+        (centre - half, top),
+        ((2 * half) as u32, (bottom - top).max(1) as u32),
+        col,
+        false,
+    );
+    c.line(
+        (centre - half, axes.py(med)),
+        (centre + half, axes.py(med)),
+        BLACK,
+        2,
+    );
     c.line((centre, top), (centre, axes.py(high)), col, 1);
     c.line((centre, bottom), (centre, axes.py(low)), col, 1);
-    c.line((centre - half / 2, axes.py(high)), (centre + half / 2, axes.py(high)), col, 1);
-    c.line((centre - half / 2, axes.py(low)), (centre + half / 2, axes.py(low)), col, 1);
+    c.line(
+        (centre - half / 2, axes.py(high)),
+        (centre + half / 2, axes.py(high)),
+        col,
+        1,
+    );
+    c.line(
+        (centre - half / 2, axes.py(low)),
+        (centre + half / 2, axes.py(low)),
+        col,
+        1,
+    );
     for &x in v.iter().filter(|&&x| x < low || x > high) {
         c.circle((centre, axes.py(x)), 5, col);
     }

@@ -39,7 +39,12 @@ pub fn write_plots(
     for metric in &sweep.report.metrics {
         let values: Vec<Vec<f64>> = groups
             .iter()
-            .map(|g| g.runs.iter().filter_map(|r| collected.metric(&r.id, metric)).collect())
+            .map(|g| {
+                g.runs
+                    .iter()
+                    .filter_map(|r| collected.metric(&r.id, metric))
+                    .collect()
+            })
             .collect();
         let title = format!("{metric} per configuration");
         let path = dir.join(format!("box-{}.png", file_safe(metric)));
@@ -51,13 +56,25 @@ pub fn write_plots(
 
 fn file_safe(name: &str) -> String {
     name.chars()
-        .map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' })
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
         .collect()
 }
 
 /// A run's coverage curve from its summary, if it has one.
 fn run_curve(collected: &Collected, id: &str) -> Option<Vec<(f64, f64)>> {
-    let curve = collected.ok.get(id)?.summary.as_ref()?.get("coverage_curve")?.as_array()?;
+    let curve = collected
+        .ok
+        .get(id)?
+        .summary
+        .as_ref()?
+        .get("coverage_curve")?
+        .as_array()?;
     let points: Vec<(f64, f64)> = curve
         .iter()
         .filter_map(|p| Some((p.get(0)?.as_f64()?, p.get(1)?.as_f64()?)))
@@ -78,15 +95,24 @@ pub fn value_at(curve: &[(f64, f64)], t: f64) -> f64 {
     }
 }
 
-fn coverage_chart(collected: &Collected, groups: &[Configuration], labels: &[String]) -> canvas::Canvas {
+fn coverage_chart(
+    collected: &Collected,
+    groups: &[Configuration],
+    labels: &[String],
+) -> canvas::Canvas {
     let t_max = collected
         .ok
         .keys()
         .filter_map(|id| collected.metric(id, "sim_time_s"))
         .fold(0.0, f64::max);
     let t_max = if t_max > 0.0 { t_max } else { 1.0 };
-    let times: Vec<f64> = (0..SAMPLES).map(|k| t_max * k as f64 / (SAMPLES - 1) as f64).collect();
-    let has_curves = collected.ok.keys().any(|id| run_curve(collected, id).is_some());
+    let times: Vec<f64> = (0..SAMPLES)
+        .map(|k| t_max * k as f64 / (SAMPLES - 1) as f64)
+        .collect();
+    let has_curves = collected
+        .ok
+        .keys()
+        .any(|id| run_curve(collected, id).is_some());
     let curves: Vec<Curve> = groups
         .iter()
         .map(|g| {
@@ -109,7 +135,11 @@ fn coverage_chart(collected: &Collected, groups: &[Configuration], labels: &[Str
 }
 
 fn mean_curve(collected: &Collected, g: &Configuration, times: &[f64]) -> Curve {
-    let runs: Vec<Vec<(f64, f64)>> = g.runs.iter().filter_map(|r| run_curve(collected, &r.id)).collect();
+    let runs: Vec<Vec<(f64, f64)>> = g
+        .runs
+        .iter()
+        .filter_map(|r| run_curve(collected, &r.id))
+        .collect();
     let mut line = Vec::with_capacity(times.len());
     let mut band = Vec::with_capacity(times.len());
     for &t in times {
@@ -141,12 +171,19 @@ fn reached_curve(collected: &Collected, g: &Configuration, times: &[f64]) -> Cur
         .map(|r| r.id.as_str())
         .collect();
     let share = |metric: &str| -> Vec<f64> {
-        let reached: Vec<f64> = finished.iter().filter_map(|id| collected.metric(id, metric)).collect();
+        let reached: Vec<f64> = finished
+            .iter()
+            .filter_map(|id| collected.metric(id, metric))
+            .collect();
         times
             .iter()
             .map(|&t| {
                 let n = reached.iter().filter(|&&r| r <= t).count();
-                if finished.is_empty() { f64::NAN } else { n as f64 / finished.len() as f64 }
+                if finished.is_empty() {
+                    f64::NAN
+                } else {
+                    n as f64 / finished.len() as f64
+                }
             })
             .collect()
     };

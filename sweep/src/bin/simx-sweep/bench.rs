@@ -38,7 +38,11 @@ fn baseline(sweep: &Sweep, explorer: &Explorer, scratch: &Path) -> anyhow::Resul
             .status()
             .context("running the explorer")?;
         if !matches!(status.code(), Some(0 | 3)) {
-            bail!("run {} ({}) failed: {status}", run.index, run.args().join(" "));
+            bail!(
+                "run {} ({}) failed: {status}",
+                run.index,
+                run.args().join(" ")
+            );
         }
         let _ = std::fs::remove_dir_all(&out);
     }
@@ -98,11 +102,17 @@ pub fn bench(mut flags: Flags) -> anyhow::Result<i32> {
             o.exploration_s,
             100.0 * busy
         );
-        rows.push(json!({"jobs": j, "wall_s": wall, "runs_per_s": runs as f64 / wall,
-            "exploration_s": o.exploration_s, "busy": busy}));
+        rows.push(
+            json!({"jobs": j, "wall_s": wall, "runs_per_s": runs as f64 / wall,
+            "exploration_s": o.exploration_s, "busy": busy}),
+        );
     }
     let _ = std::fs::remove_dir_all(&scratch);
-    let wall_of = |j: usize| rows.iter().find(|r| r["jobs"] == j).and_then(|r| r["wall_s"].as_f64());
+    let wall_of = |j: usize| {
+        rows.iter()
+            .find(|r| r["jobs"] == j)
+            .and_then(|r| r["wall_s"].as_f64())
+    };
     let one = wall_of(1);
     let speedup: Vec<_> = jobs
         .iter()
@@ -113,10 +123,17 @@ pub fn bench(mut flags: Flags) -> anyhow::Result<i32> {
         _ => None,
     };
     if let Some(x) = overhead {
-        eprintln!("bench: simx-sweep --jobs 1 over the plain loop: {:+.2} %", 100.0 * x);
+        eprintln!(
+            "bench: simx-sweep --jobs 1 over the plain loop: {:+.2} %",
+            100.0 * x
+        );
     }
     for s in &speedup {
-        eprintln!("bench: --jobs {} is {:.2}x --jobs 1", s["jobs"], s["speedup_over_jobs_1"].as_f64().unwrap_or(0.0));
+        eprintln!(
+            "bench: --jobs {} is {:.2}x --jobs 1",
+            s["jobs"],
+            s["speedup_over_jobs_1"].as_f64().unwrap_or(0.0)
+        );
     }
     println!(
         "{}",

@@ -94,8 +94,12 @@ fn real_main() -> anyhow::Result<i32> {
 
 /// The default results directory: beside FILE, named after it.
 fn default_results(file: &Path) -> PathBuf {
-    let stem = file.file_stem().map_or("sweep".into(), |s| s.to_string_lossy().into_owned());
-    file.parent().unwrap_or(Path::new(".")).join(format!("{stem}-results"))
+    let stem = file
+        .file_stem()
+        .map_or("sweep".into(), |s| s.to_string_lossy().into_owned());
+    file.parent()
+        .unwrap_or(Path::new("."))
+        .join(format!("{stem}-results"))
 }
 
 fn absolute(p: &Path) -> anyhow::Result<PathBuf> {
@@ -127,7 +131,9 @@ fn run(mut flags: Flags) -> anyhow::Result<i32> {
     let (sweep, results) = load(&mut flags)?;
     let shard = shard(&mut flags)?;
     let explore = flags.value("--explore")?.map(PathBuf::from);
-    let jobs = flags.number::<usize>("--jobs")?.unwrap_or_else(|| default_jobs(|k| std::env::var(k).ok()));
+    let jobs = flags
+        .number::<usize>("--jobs")?
+        .unwrap_or_else(|| default_jobs(|k| std::env::var(k).ok()));
     let config = RunConfig {
         explorer: Explorer::locate(explore.as_deref())?,
         jobs,
@@ -174,7 +180,11 @@ fn run(mut flags: Flags) -> anyhow::Result<i32> {
         return Ok(128 + sig);
     }
     if o.left > 0 {
-        bail!("stopped after {} failures with {} runs left", o.failed, o.left);
+        bail!(
+            "stopped after {} failures with {} runs left",
+            o.failed,
+            o.left
+        );
     }
     Ok(0)
 }
@@ -192,18 +202,28 @@ fn merge(mut flags: Flags) -> anyhow::Result<i32> {
         c.failed.len(),
         c.missing.len(),
         c.duplicates.len(),
-        if c.strays > 0 { format!(", {} lines of runs not in the sweep ignored", c.strays) } else { String::new() },
+        if c.strays > 0 {
+            format!(", {} lines of runs not in the sweep ignored", c.strays)
+        } else {
+            String::new()
+        },
         dir.join("merged").display()
     );
     if !c.failed.is_empty() {
-        eprintln!("simx-sweep: {} runs failed: see {}", c.failed.len(), dir.join("merged/failed.txt").display());
+        eprintln!(
+            "simx-sweep: {} runs failed: see {}",
+            c.failed.len(),
+            dir.join("merged/failed.txt").display()
+        );
     }
     Ok(0)
 }
 
 fn slurm(mut flags: Flags) -> anyhow::Result<i32> {
     let (sweep, results) = load(&mut flags)?;
-    let shards = flags.number::<u64>("--array-size")?.context("--array-size N is required")?;
+    let shards = flags
+        .number::<u64>("--array-size")?
+        .context("--array-size N is required")?;
     Shard::new(0, shards)?;
     let explore = flags.value("--explore")?.map(PathBuf::from);
     let explorer = Explorer::locate(explore.as_deref())?;
