@@ -172,9 +172,8 @@ mod tests {
         let runs = expand(&sweep(
             "[axes]\nseed = [3]\n[fixed]\nscene = \"thesis_room\"\nplots = true\nrecord = false",
         ));
-        let mut h = Sha256::new();
-        h.update(b"simx-sweep run 1\n--plots\n--scene=thesis_room\n--seed=3\n");
-        assert_eq!(runs[0].id, hex16(&h.finalize()));
+        // `printf 'simx-sweep run 1\n--plots\n--scene=thesis_room\n--seed=3\n' | sha256sum`
+        assert_eq!(runs[0].id, "e296130f2a4d5239");
         assert_eq!(runs[0].id.len(), 16);
         assert_eq!(
             runs[0].args(),

@@ -170,7 +170,7 @@ fn execute(run: &Run, config: &RunConfig, interrupt: &Interrupt) -> Result<Optio
     let stderr = std::fs::File::create(&stderr_path).map_err(io_err(&stderr_path))?;
     let started = Instant::now();
     let mut child = Command::new(&config.explorer.path)
-        .args(run.args())
+        .args(placed_args(run, &out))
         .arg("--out")
         .arg(&out)
         .current_dir(&config.cwd)
@@ -198,6 +198,17 @@ fn execute(run: &Run, config: &RunConfig, interrupt: &Interrupt) -> Result<Optio
         return Ok(None);
     }
     Ok(Some(result_line(run, config, status, &out, wall_s)))
+}
+
+/// The run's arguments with `{id}` and `{out}` in values replaced by its
+/// id and its output directory (`record = "{out}/run.rec"` gives each run
+/// a record of its own); the run's id hashes the text as written.
+pub fn placed_args(run: &Run, out: &Path) -> Vec<String> {
+    let out = out.to_string_lossy();
+    run.args()
+        .into_iter()
+        .map(|a| a.replace("{id}", &run.id).replace("{out}", &out))
+        .collect()
 }
 
 fn killed(status: &ExitStatus) -> bool {
@@ -319,4 +330,22 @@ pub fn default_jobs(env: impl Fn(&str) -> Option<String>) -> usize {
         .and_then(|v| v.trim().parse::<usize>().ok())
         .filter(|&n| n > 0)
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn placeholders_give_each_run_its_own_paths() {
+        let mut options = BTreeMap::new();
+        options.insert(
+            "record".to_string(),
+            OptionValue::Text("{out}/run.rec".into()),
+        );
+        options.insert("seed".to_string(), OptionValue::Int(3));
+        let run = Run::new(0, options);
+        let args = placed_args(&run, Path::new("/r/runs/x"));
+        assert_eq!(args, ["--record", "/r/runs/x/run.rec", "--seed", "3"]);
+    }
 }
