@@ -49,6 +49,46 @@ fn baseline(sweep: &Sweep, explorer: &Explorer, scratch: &Path) -> anyhow::Resul
     Ok(started.elapsed().as_secs_f64())
 }
 
+/// Run the sweep with `jobs` explorations at once into a fresh `dir`;
+/// its figures as JSON.
+fn time_sweep(
+    sweep: &Sweep,
+    explorer: &Explorer,
+    jobs: usize,
+    dir: &Path,
+) -> anyhow::Result<serde_json::Value> {
+    let config = RunConfig {
+        explorer: explorer.clone(),
+        jobs,
+        cwd: sweep.path.parent().unwrap_or(Path::new(".")).to_path_buf(),
+        outputs: outputs_dir(dir),
+        keep_outputs: false,
+        max_failures: None,
+        quiet: true,
+    };
+    prepare_dir(sweep, dir, false)?;
+    let started = Instant::now();
+    let report = run_shard(sweep, dir, WHOLE, &config, &Interrupt::new())?;
+    let wall = started.elapsed().as_secs_f64();
+    let o = report.outcome;
+    if o.failed > 0 || o.left > 0 {
+        bail!("--jobs {jobs}: {} runs failed, {} left", o.failed, o.left);
+    }
+    let runs = report.runs as f64;
+    let busy = o.exploration_s / (wall * jobs as f64);
+    eprintln!(
+        "bench: --jobs {jobs}: {wall:.2} s, {:.3} runs/s, explorations {:.2} s, cores busy {:.1} %",
+        runs / wall,
+        o.exploration_s,
+        100.0 * busy
+    );
+    Ok(
+        json!({"jobs": jobs, "wall_s": wall, "runs_per_s": runs / wall,
+        "exploration_s": o.exploration_s, "busy": busy}),
+    )
+}
+
+/// `simx-sweep bench FILE [--jobs 1,2] [--explore BIN] [--no-baseline]`.
 pub fn bench(mut flags: Flags) -> anyhow::Result<i32> {
     let file = std::path::absolute(PathBuf::from(flags.positional("FILE")?))?;
     let sweep = Sweep::load(&file)?;
@@ -74,38 +114,14 @@ pub fn bench(mut flags: Flags) -> anyhow::Result<i32> {
         eprintln!("bench: baseline {t:.2} s, {:.3} runs/s", runs as f64 / t);
         Some(t)
     };
-    let interrupt = Interrupt::new();
     let mut rows = Vec::new();
     for &j in &jobs {
-        let dir = scratch.join(format!("jobs-{j}"));
-        let config = RunConfig {
-            explorer: explorer.clone(),
-            jobs: j,
-            cwd: file.parent().unwrap_or(Path::new(".")).to_path_buf(),
-            outputs: outputs_dir(&dir),
-            keep_outputs: false,
-            max_failures: None,
-            quiet: true,
-        };
-        prepare_dir(&sweep, &dir, false)?;
-        let started = Instant::now();
-        let report = run_shard(&sweep, &dir, WHOLE, &config, &interrupt)?;
-        let wall = started.elapsed().as_secs_f64();
-        let o = report.outcome;
-        if o.failed > 0 || o.left > 0 {
-            bail!("--jobs {j}: {} runs failed, {} left", o.failed, o.left);
-        }
-        let busy = o.exploration_s / (wall * j as f64);
-        eprintln!(
-            "bench: --jobs {j}: {wall:.2} s, {:.3} runs/s, explorations {:.2} s, cores busy {:.1} %",
-            runs as f64 / wall,
-            o.exploration_s,
-            100.0 * busy
-        );
-        rows.push(
-            json!({"jobs": j, "wall_s": wall, "runs_per_s": runs as f64 / wall,
-            "exploration_s": o.exploration_s, "busy": busy}),
-        );
+        rows.push(time_sweep(
+            &sweep,
+            &explorer,
+            j,
+            &scratch.join(format!("jobs-{j}")),
+        )?);
     }
     let _ = std::fs::remove_dir_all(&scratch);
     let wall_of = |j: usize| {
