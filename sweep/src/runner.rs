@@ -79,10 +79,11 @@ pub fn run_all(
     runs: &[Run],
     config: &RunConfig,
     file: &mut ResultsFile,
-    progress: Progress,
+    mut progress: Progress,
     interrupt: &Interrupt,
 ) -> Result<Outcome> {
     std::fs::create_dir_all(&config.outputs).map_err(io_err(&config.outputs))?;
+    progress.draw();
     let started = Instant::now();
     let shared = Shared {
         runs,
