@@ -132,7 +132,7 @@ impl<W: Write + Seek> McapLog<W> {
         )
     }
 
-    /// Writes the summary and index, and hands back the output.
+    /// Writes the summary and index: the file is complete.
     pub fn finish(mut self) -> Result<(), ViewError> {
         self.writer.finish()?;
         Ok(())
