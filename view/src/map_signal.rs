@@ -166,7 +166,8 @@ impl MapPicture {
         let (cols, rows) = (u32_at(8), u32_at(12));
         let resolution = f32_at(24);
         let origin = [f32_at(16), f32_at(20)];
-        if !(resolution.is_finite() && resolution > 0.0) || !origin.iter().all(|v| v.is_finite()) {
+        let finite = origin.iter().all(|v| v.is_finite()) && resolution.is_finite();
+        if !(finite && resolution > 0.0) {
             return Err(bad("origin and resolution must be finite, resolution > 0"));
         }
         let cells = u64::from(cols) * u64::from(rows);
