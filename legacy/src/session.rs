@@ -17,7 +17,7 @@ use crate::error::{LegacyError, Result};
 use crate::header::{MessageHeader, SIMX_VERSION};
 use crate::limits::SessionConfig;
 use crate::native::{plan, shape_results, Planned, Shape, ShapeContext};
-use crate::opmode::OpMode;
+use crate::opmode::{id_of_word, OpMode};
 use crate::packet::{encode_packets, PacketReader};
 use crate::request::LegacyRequest;
 use crate::splits::{Fed, Splits};
@@ -61,6 +61,15 @@ struct Item {
     word: i32,
     data: Vec<u8>,
     answer: ItemAnswer,
+}
+
+impl Item {
+    fn key(&self) -> CommandKey {
+        CommandKey {
+            id: id_of_word(self.word),
+            data: self.data.clone(),
+        }
+    }
 }
 
 #[derive(Debug)]
@@ -162,27 +171,35 @@ impl Session {
             close: false,
             refusals: Vec::new(),
         };
-        let incoming = self.complete_commands(&decoded.commands, &mut pass);
-        let in_message: BTreeSet<&CommandKey> = incoming.iter().map(|c| &c.key).collect();
+        let (incoming, refused_chunks) = self.complete_commands(&decoded.commands);
         let superseded = superseded(&incoming);
         for (command, gone) in incoming.iter().zip(&superseded) {
             if !gone {
                 self.handle(command, &mut pass);
             }
         }
-        self.run_streams(|k| in_message.contains(k), &mut pass);
+        // One reply per key: a refused chunk or a stream whose key a
+        // command of this message answered is not answered again.
+        let mut answered: BTreeSet<CommandKey> = pass.items.iter().map(Item::key).collect();
+        for (word, key, why) in refused_chunks {
+            if !answered.contains(&key) {
+                pass.refuse(word, key.data.clone(), why);
+                answered.insert(key);
+            }
+        }
+        self.run_streams(|k| answered.contains(k), &mut pass);
         pass.expected_results = pass.calls.len();
         Ok(pass)
     }
 
     /// The complete commands of a message: whole blocks as they are,
-    /// chunks fed to their transfers (a refused chunk is answered at once).
+    /// chunks fed to their transfers; and the chunks refused, with why.
     fn complete_commands<'a>(
         &mut self,
         commands: &[CommandRef<'a>],
-        pass: &mut Pass,
-    ) -> Vec<Incoming<'a>> {
+    ) -> (Vec<Incoming<'a>>, Vec<(i32, CommandKey, String)>) {
         let mut complete = Vec::with_capacity(commands.len());
+        let mut refused = Vec::new();
         for c in commands {
             if !c.is_chunk() {
                 complete.push(Incoming {
@@ -203,10 +220,10 @@ impl Session {
                     no_merge: whole.options & crate::command::OPTION_NO_MERGE != 0,
                     pure: Cow::Owned(whole.pure),
                 }),
-                Fed::Refused(why) => pass.refuse(c.header.word, c.key().data, why),
+                Fed::Refused(why) => refused.push((c.header.word, c.key(), why)),
             }
         }
-        complete
+        (complete, refused)
     }
 
     /// Answer one complete command, or plan its calls.
@@ -274,12 +291,12 @@ impl Session {
         pass.native(command.word, key.data.clone(), calls, shape);
     }
 
-    /// Plan the streams due in this pass, except those `in_message` names
-    /// (the message's own command with that key answers for them).
-    fn run_streams(&mut self, in_message: impl Fn(&CommandKey) -> bool, pass: &mut Pass) {
+    /// Plan the streams due in this pass, except those `answered` names
+    /// (a command of the message with that key answers for them).
+    fn run_streams(&mut self, answered: impl Fn(&CommandKey) -> bool, pass: &mut Pass) {
         let everything = std::mem::take(&mut self.refresh_streams);
         let max_calls = self.config.limits.max_calls_per_pass;
-        for key in self.streams.due(pass.now_ms, everything, in_message) {
+        for key in self.streams.due(pass.now_ms, everything, answered) {
             let Some(stream) = self.streams.get(&key) else {
                 continue;
             };
