@@ -246,6 +246,9 @@ impl Session {
             // A oneshot or blocking call with a stream's key replaces the stream.
             self.streams.remove(key);
         }
+        // A streaming command always replaces the stream with its key, even
+        // with "do not merge" (the reference would then keep both, and
+        // answer one key twice in every reply).
         match plan(&request, self.config.program_version) {
             Planned::Answered => {
                 pass.close |= request == LegacyRequest::Kill;
