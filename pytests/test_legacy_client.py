@@ -25,7 +25,7 @@ def test_the_library_exports_every_bound_function(legacy_api):
 
 def test_simx_start_to_a_closed_port_returns_minus_one_within_its_timeout(legacy_api):
     port = closed_port()
-    timeout_ms = 1500
+    timeout_ms = 500
     begin = time.monotonic()
     # As DQ connects: wait for the connection, do not retry once it failed.
     cid = legacy_api.start("127.0.0.1", port, wait=True, no_reconnect=True,
