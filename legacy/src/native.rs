@@ -7,7 +7,7 @@
 //! appending to a string signal), one arm here changes from "not served"
 //! to a mapping.
 
-use simx_protocol::{Call, CallResult, Value};
+use simx_protocol::{Call, CallResult, SignalValue, Value};
 
 use crate::ids::{BOOLPARAM_WAITING_FOR_TRIGGER, INTPARAM_PROGRAM_VERSION};
 use crate::request::{LegacyRequest, SignalKind, SimulationControl};
@@ -154,39 +154,32 @@ fn plan_signal(request: &LegacyRequest) -> Planned {
         calls: vec![call],
         shape,
     };
-    let name = |n: &String| n.clone();
+    let set = |name: &String, value: SignalValue| {
+        one(
+            Call::SetSignal {
+                name: name.clone(),
+                value,
+            },
+            Shape::Nothing,
+        )
+    };
     match request {
-        R::GetSignal { kind, name: n } => match kind {
-            SignalKind::Integer => one(Call::GetIntegerSignal { name: name(n) }, Shape::Int),
-            SignalKind::Float => one(Call::GetFloatSignal { name: name(n) }, Shape::Float),
-            SignalKind::String => one(Call::GetStringSignal { name: name(n) }, Shape::Bytes),
-        },
-        R::ClearSignal { kind, name: n } => one(clear_call(*kind, name(n)), Shape::Nothing),
-        R::SetIntegerSignal { name: n, value } => one(
-            Call::SetIntegerSignal {
-                name: name(n),
-                value: *value,
-            },
-            Shape::Nothing,
-        ),
-        R::SetFloatSignal { name: n, value } => one(
-            Call::SetFloatSignal {
-                name: name(n),
-                value: f64::from(*value),
-            },
-            Shape::Nothing,
-        ),
-        R::SetStringSignal { name: n, value } => one(
-            Call::SetStringSignal {
-                name: name(n),
-                value: value.clone(),
-            },
-            Shape::Nothing,
-        ),
-        R::GetAndClearStringSignal { name: n } => Planned::Native {
+        R::GetSignal { kind, name } => {
+            let shape = match kind {
+                SignalKind::Integer => Shape::Int,
+                SignalKind::Float => Shape::Float,
+                SignalKind::String => Shape::Bytes,
+            };
+            one(get_call(*kind, name.clone()), shape)
+        }
+        R::ClearSignal { kind, name } => one(clear_call(*kind, name.clone()), Shape::Nothing),
+        R::SetIntegerSignal { name, value } => set(name, SignalValue::Integer(*value)),
+        R::SetFloatSignal { name, value } => set(name, SignalValue::Float(f64::from(*value))),
+        R::SetStringSignal { name, value } => set(name, SignalValue::String(value.clone())),
+        R::GetAndClearStringSignal { name } => Planned::Native {
             calls: vec![
-                Call::GetStringSignal { name: name(n) },
-                clear_call(SignalKind::String, name(n)),
+                get_call(SignalKind::String, name.clone()),
+                clear_call(SignalKind::String, name.clone()),
             ],
             shape: Shape::Bytes,
         },
@@ -194,11 +187,26 @@ fn plan_signal(request: &LegacyRequest) -> Planned {
     }
 }
 
-fn clear_call(kind: SignalKind, name: String) -> Call {
+/// The native signal namespace of a legacy one.
+fn native_kind(kind: SignalKind) -> simx_protocol::SignalKind {
     match kind {
-        SignalKind::Integer => Call::ClearIntegerSignal { name },
-        SignalKind::Float => Call::ClearFloatSignal { name },
-        SignalKind::String => Call::ClearStringSignal { name },
+        SignalKind::Integer => simx_protocol::SignalKind::Integer,
+        SignalKind::Float => simx_protocol::SignalKind::Float,
+        SignalKind::String => simx_protocol::SignalKind::String,
+    }
+}
+
+fn get_call(kind: SignalKind, name: String) -> Call {
+    Call::GetSignal {
+        kind: native_kind(kind),
+        name,
+    }
+}
+
+fn clear_call(kind: SignalKind, name: String) -> Call {
+    Call::ClearSignal {
+        kind: native_kind(kind),
+        name,
     }
 }
 

@@ -10,7 +10,7 @@ use simx_legacy::{
     decode_message, encode_chunk, encode_packets, id_of_word, word, Block, CommandKey,
     MessageHeader, OpMode, PacketReader, Session, SessionConfig, OPTION_NO_MERGE,
 };
-use simx_protocol::{Call, CallResult, Reply, ReplyHeader, Value};
+use simx_protocol::{Call, CallResult, Reply, ReplyHeader, SignalKind, Value};
 
 /// Commands the session serves or refuses, with command data of the right class.
 fn command() -> impl Strategy<Value = (u16, Vec<u8>, Vec<u8>)> {
@@ -117,9 +117,19 @@ fn results(calls: &[Call], seed: u64) -> Vec<CallResult> {
                 Call::GetObjectPosition { .. } | Call::GetObjectOrientation { .. } => {
                     Value::Vec3([i as f64, 0.5, -1.0])
                 }
-                Call::GetJointPosition { .. } | Call::GetFloatSignal { .. } => Value::Float(0.25),
-                Call::GetIntegerSignal { .. } => Value::Int(-3),
-                Call::GetStringSignal { .. } => Value::Bytes(vec![0, 1, 2]),
+                Call::GetJointPosition { .. }
+                | Call::GetSignal {
+                    kind: SignalKind::Float,
+                    ..
+                } => Value::Float(0.25),
+                Call::GetSignal {
+                    kind: SignalKind::Integer,
+                    ..
+                } => Value::Int(-3),
+                Call::GetSignal {
+                    kind: SignalKind::String,
+                    ..
+                } => Value::Bytes(vec![0, 1, 2]),
                 Call::ReadVisionSensor { .. } => Value::Vision {
                     detection: true,
                     packets: vec![vec![1.0; 15], vec![2.0; 6]],

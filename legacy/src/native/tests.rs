@@ -170,8 +170,14 @@ fn get_and_clear_reads_then_clears_in_one_request() {
         p,
         Planned::Native {
             calls: vec![
-                Call::GetStringSignal { name: "s".into() },
-                Call::ClearStringSignal { name: "s".into() }
+                Call::GetSignal {
+                    kind: simx_protocol::SignalKind::String,
+                    name: "s".into()
+                },
+                Call::ClearSignal {
+                    kind: simx_protocol::SignalKind::String,
+                    name: "s".into()
+                }
             ],
             shape: Shape::Bytes
         }

@@ -3,7 +3,7 @@
 
 use std::collections::BTreeMap;
 
-use simx_protocol::{Reply, ReplyHeader, Value};
+use simx_protocol::{Reply, ReplyHeader, SignalValue, Value};
 
 use super::*;
 use crate::command::{encode_chunk, Block, OPTION_NO_MERGE};
@@ -71,15 +71,24 @@ impl FakeWorld {
             }
             Call::SynchronousTrigger if self.synchronous && self.running => Value::None,
             Call::SynchronousTrigger => return err("not stepping"),
-            Call::SetIntegerSignal { name, value } => {
+            Call::SetSignal {
+                name,
+                value: SignalValue::Integer(value),
+            } => {
                 self.ints.insert(name, value);
                 Value::None
             }
-            Call::GetIntegerSignal { name } => match self.ints.get(&name) {
+            Call::GetSignal {
+                kind: simx_protocol::SignalKind::Integer,
+                name,
+            } => match self.ints.get(&name) {
                 Some(v) => Value::Int(*v),
                 None => return err("no signal"),
             },
-            Call::SetStringSignal { name, value } => {
+            Call::SetSignal {
+                name,
+                value: SignalValue::String(value),
+            } => {
                 self.strings.insert(name, value);
                 Value::None
             }

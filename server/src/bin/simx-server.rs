@@ -17,9 +17,13 @@ struct Args {
     /// Built-in scene or TOML scene file.
     #[arg(long, value_name = "NAME|FILE", default_value = simx_scenes::DEFAULT_SCENE)]
     scene: String,
-    /// TCP port, 0 for any free one.
-    #[arg(long, value_name = "P", default_value_t = 19997)]
+    /// TCP port of the native simx protocol, 0 for any free one.
+    #[arg(long, value_name = "P", default_value_t = 19998)]
     port: u16,
+    /// TCP port of V-REP's legacy remote API (simxStart's port), 0 for any
+    /// free one, `off` for no legacy listener.
+    #[arg(long, value_name = "P|off", default_value = "19997", value_parser = legacy_port)]
+    legacy_port: LegacyPort,
     /// Address to listen on.
     #[arg(long, value_name = "ADDR", default_value = "127.0.0.1")]
     bind: String,
@@ -53,14 +57,16 @@ struct Args {
 }
 
 const ABOUT: &str = "\
-Serve a scene to simx clients over TCP: the simx wire protocol (length-prefixed
-bincode frames) with calls named after V-REP's legacy remote API
-(simxGetObjectPosition, simxReadVisionSensor, ...), as the simx client library
-sends them. It does not speak V-REP's own wire format.";
+Serve a scene over TCP in two protocols at once, over one world: the simx wire
+protocol (length-prefixed bincode frames, --port, default 19998), as the simx
+client library sends it, and V-REP's own legacy remote API (--legacy-port,
+default 19997), as unmodified simx* clients send it (the C library, MATLAB's
+remApi, Python's sim.py / vrep.py, DQ Robotics' DQ_VrepInterface).";
 
 const AFTER_HELP: &str = "\
-It prints `listening on ADDR:PORT` once it accepts connections; Ctrl-C or
-SIGTERM stops it cleanly (a record is complete).
+It prints `listening on ADDR:PORT` (native) and then `legacy listening on
+ADDR:PORT` once it accepts connections; Ctrl-C or SIGTERM stops it cleanly
+(a record is complete).
 Errors are one line on stderr and exit code 2.";
 
 /// `--mode`.
@@ -81,6 +87,25 @@ enum Sync {
     All,
     /// When any has (V-REP's rule).
     Any,
+}
+
+/// `--legacy-port`: a port, or none.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum LegacyPort {
+    /// Listen on this port (0: any free one).
+    On(u16),
+    /// No legacy listener.
+    Off,
+}
+
+/// A port number, or `off`.
+fn legacy_port(text: &str) -> Result<LegacyPort, String> {
+    if text.eq_ignore_ascii_case("off") {
+        return Ok(LegacyPort::Off);
+    }
+    text.parse::<u16>()
+        .map(LegacyPort::On)
+        .map_err(|_| "a port number (0..=65535) or `off`".into())
 }
 
 /// A positive number of seconds below 10⁶.
@@ -157,15 +182,27 @@ fn run(args: Args) -> anyhow::Result<()> {
     let rt = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()?;
-    let (bind, port) = (args.bind, args.port);
+    let (bind, port, legacy_port) = (args.bind, args.port, args.legacy_port);
     rt.block_on(async move {
-        let listener = tokio::net::TcpListener::bind((bind.as_str(), port))
-            .await
-            .with_context(|| format!("cannot listen on {bind}:{port}"))?;
-        println!("listening on {}", listener.local_addr()?);
-        simx_server::run(listener, config, stop_signal()).await?;
+        let native = listen(&bind, port).await?;
+        println!("listening on {}", native.local_addr()?);
+        let legacy = match legacy_port {
+            LegacyPort::On(port) => {
+                let legacy = listen(&bind, port).await?;
+                println!("legacy listening on {}", legacy.local_addr()?);
+                Some(legacy)
+            }
+            LegacyPort::Off => None,
+        };
+        simx_server::serve(native, legacy, config, stop_signal()).await?;
         anyhow::Ok(())
     })
+}
+
+async fn listen(bind: &str, port: u16) -> anyhow::Result<tokio::net::TcpListener> {
+    tokio::net::TcpListener::bind((bind, port))
+        .await
+        .with_context(|| format!("cannot listen on {bind}:{port}"))
 }
 
 /// `--replay FILE`: report the outcome; exit 1 at a divergence.

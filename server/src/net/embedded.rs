@@ -6,13 +6,14 @@ use std::net::SocketAddr;
 use tokio::net::TcpListener;
 use tokio::sync::oneshot;
 
-use super::{run, ServerConfig};
+use super::{serve, ServerConfig};
 use crate::error::{Error, Result};
 
 /// A server running on its own threads, bound to a loopback port.
 #[derive(Debug)]
 pub struct EmbeddedServer {
     addr: SocketAddr,
+    legacy_addr: Option<SocketAddr>,
     stop: Option<oneshot::Sender<()>>,
     thread: Option<std::thread::JoinHandle<Result<()>>>,
 }
@@ -20,9 +21,20 @@ pub struct EmbeddedServer {
 impl EmbeddedServer {
     /// Bind `127.0.0.1:0` and serve `config` on a background runtime.
     pub fn start(config: ServerConfig) -> Result<EmbeddedServer> {
-        let std_listener = std::net::TcpListener::bind("127.0.0.1:0")?;
-        std_listener.set_nonblocking(true)?;
-        let addr = std_listener.local_addr()?;
+        EmbeddedServer::spawn(config, false)
+    }
+
+    /// As [`EmbeddedServer::start`], with V-REP's legacy remote API on a
+    /// second loopback port ([`EmbeddedServer::legacy_addr`]).
+    pub fn start_with_legacy(config: ServerConfig) -> Result<EmbeddedServer> {
+        EmbeddedServer::spawn(config, true)
+    }
+
+    fn spawn(config: ServerConfig, with_legacy: bool) -> Result<EmbeddedServer> {
+        let native = loopback()?;
+        let legacy = with_legacy.then(loopback).transpose()?;
+        let addr = native.local_addr()?;
+        let legacy_addr = legacy.as_ref().map(|l| l.local_addr()).transpose()?;
         let (stop_tx, stop_rx) = oneshot::channel::<()>();
         let thread = std::thread::Builder::new()
             .name("simx-server".into())
@@ -31,8 +43,9 @@ impl EmbeddedServer {
                     .enable_all()
                     .build()?;
                 rt.block_on(async move {
-                    let listener = TcpListener::from_std(std_listener)?;
-                    run(listener, config, async {
+                    let native = TcpListener::from_std(native)?;
+                    let legacy = legacy.map(TcpListener::from_std).transpose()?;
+                    serve(native, legacy, config, async {
                         let _ = stop_rx.await;
                     })
                     .await
@@ -40,6 +53,7 @@ impl EmbeddedServer {
             })?;
         Ok(EmbeddedServer {
             addr,
+            legacy_addr,
             stop: Some(stop_tx),
             thread: Some(thread),
         })
@@ -48,6 +62,11 @@ impl EmbeddedServer {
     /// The address clients connect to.
     pub fn addr(&self) -> SocketAddr {
         self.addr
+    }
+
+    /// The legacy listener's address, if it has one.
+    pub fn legacy_addr(&self) -> Option<SocketAddr> {
+        self.legacy_addr
     }
 
     /// Shut down and wait for the server threads.
@@ -66,6 +85,13 @@ impl EmbeddedServer {
             None => Ok(()),
         }
     }
+}
+
+/// A non-blocking listener on a free loopback port.
+fn loopback() -> Result<std::net::TcpListener> {
+    let listener = std::net::TcpListener::bind("127.0.0.1:0")?;
+    listener.set_nonblocking(true)?;
+    Ok(listener)
 }
 
 impl Drop for EmbeddedServer {

@@ -8,11 +8,13 @@
 //! | `writer.rs` | the frame writer (stall time-out) |
 //! | `frame_memory.rs` | the memory large incoming frames share |
 //! | `native.rs` | the native simx protocol (`simx_protocol`'s frames) |
+//! | `legacy.rs` | V-REP's legacy remote API (`simx_legacy`'s codec and sessions) |
 //! | `embedded.rs` | [`EmbeddedServer`]: a server on its own thread, for tests and `simx-explore` |
 
 mod core;
 mod embedded;
 mod frame_memory;
+mod legacy;
 mod native;
 mod reader;
 mod writer;
@@ -87,7 +89,22 @@ pub async fn run(
     config: ServerConfig,
     shutdown: impl Future<Output = ()>,
 ) -> Result<()> {
+    serve(listener, None, config, shutdown).await
+}
+
+/// Serve the native protocol on `native` and, if given, V-REP's legacy
+/// remote API on `legacy`, both over one world, one simulation task, one
+/// lockstep barrier and one record, until `shutdown` completes (as [`run`]).
+pub async fn serve(
+    native: TcpListener,
+    legacy: Option<TcpListener>,
+    config: ServerConfig,
+    shutdown: impl Future<Output = ()>,
+) -> Result<()> {
     let mut server = core::Server::start(config);
-    server.listen(listener, native::Native);
+    server.listen(native, native::Native);
+    if let Some(legacy) = legacy {
+        server.listen(legacy, legacy::Legacy::default());
+    }
     server.serve_until(shutdown).await
 }
