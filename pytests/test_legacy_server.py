@@ -61,8 +61,11 @@ def test_the_hokuyo_sensors_give_15_and_1370_values(client):
     api, cid = client
     assert api.set_integer_signal(cid, "handle_xy_sensor", 2, lc.BLOCKING) == lc.OK
     _, sensor = api.get_object_handle(cid, "fastHokuyo_sensor1")
+    # The server runs in --mode sync: one triggered step takes the first scan.
+    assert api.synchronous(cid, True) == lc.OK
     assert api.start_simulation(cid) == lc.OK
-    time.sleep(0.2)
+    assert api.synchronous_trigger(cid) == lc.OK
+    assert api.get_ping_time(cid)[0] == lc.OK
     ret, _, packets = api.read_vision_sensor(cid, sensor)
     assert ret == lc.OK
     assert [len(p) for p in packets] == [15, 1370]
