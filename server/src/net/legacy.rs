@@ -193,8 +193,14 @@ impl Served {
     ) -> Result<bool> {
         let now_ms = u64::try_from(self.clock.elapsed().as_millis()).unwrap_or(u64::MAX);
         let mut input = frame;
-        let Some(mut pass) = self.session.feed(&mut input, now_ms).map_err(legacy_error)? else {
-            return Err(Error::Protocol("a frame that is not a whole message".into()));
+        let Some(mut pass) = self
+            .session
+            .feed(&mut input, now_ms)
+            .map_err(legacy_error)?
+        else {
+            return Err(Error::Protocol(
+                "a frame that is not a whole message".into(),
+            ));
         };
         self.seq += 1;
         let reply = match pass.take_request(self.seq) {
