@@ -89,10 +89,11 @@ def pose(api: lc.LegacyApi, cid: int, handles: dict) -> tuple[list, list]:
     return position, orientation
 
 
-def run(host: str, port: int, steps: int, forw_back: float, rot: float) -> dict:
+def run(host: str, port: int, steps: int, forw_back: float, rot: float, cycle_ms: int = 5) -> dict:
     """The loop; returns steps, steps/s and the final pose."""
     api = lc.LegacyApi()
-    cid = api.start(host, port, wait=True, no_reconnect=True, timeout_ms=5000, cycle_ms=5)
+    cid = api.start(host, port, wait=True, no_reconnect=True, timeout_ms=5000,
+                    cycle_ms=cycle_ms)
     if cid < 0:
         raise LoopError(f"simxStart to {host}:{port} failed")
     try:
@@ -126,9 +127,11 @@ def main() -> int:
     parser.add_argument("--steps", type=int, default=200)
     parser.add_argument("--forw-back", type=float, default=2.0, help="wheel speed, rad/s")
     parser.add_argument("--rot", type=float, default=0.5, help="wheel speed, rad/s")
+    parser.add_argument("--cycle-ms", type=int, default=5,
+                        help="the client's communication cycle (simxStart's last argument)")
     args = parser.parse_args()
     try:
-        out = run(args.host, args.port, args.steps, args.forw_back, args.rot)
+        out = run(args.host, args.port, args.steps, args.forw_back, args.rot, args.cycle_ms)
     except (LoopError, OSError) as e:
         print(f"thesis_loop: {e}", file=sys.stderr)
         return 1

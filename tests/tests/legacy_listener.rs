@@ -353,3 +353,48 @@ fn legacy_and_native_clients_step_one_world_and_read_the_same_pose() {
     }
     server.stop().unwrap();
 }
+
+/// Steps per second of one legacy client in lockstep, the thesis's step
+/// sequence in bytes (four wheel velocities, a trigger, a ping, both
+/// Hokuyo sensors and the pose): `cargo test --release -p simx-tests
+/// --test legacy_listener -- --ignored --nocapture`.
+#[test]
+#[ignore = "a measurement, not a check"]
+fn legacy_lockstep_steps_per_second() {
+    use simx_legacy::ids::{READ_VISION_SENSOR, SET_INTEGER_SIGNAL};
+    let server = server(|_| {});
+    let mut c = Legacy::connect(server.legacy_addr().unwrap());
+    let xy = 2i32.to_le_bytes();
+    let r = c.call(&[Cmd(SET_INTEGER_SIGNAL, OpMode::Blocking, b"handle_xy_sensor\0", &xy)]);
+    assert!(r[0].ok);
+    let wheels: Vec<i32> = ["fl", "rl", "rr", "fr"]
+        .iter()
+        .map(|w| c.handle(&format!("rollingJoint_{w}")))
+        .collect();
+    let sensors = [c.handle("fastHokuyo_sensor1"), c.handle("fastHokuyo_sensor2")];
+    let robot = c.handle("youBot");
+    c.synchronous();
+    c.start_simulation();
+    let steps = 2000;
+    let started = std::time::Instant::now();
+    for k in 0..steps {
+        let velocity = (k % 7) as f32;
+        let data: Vec<[u8; 4]> = wheels.iter().map(|w| w.to_le_bytes()).collect();
+        let pure = velocity.to_le_bytes();
+        let drive: Vec<Cmd<'_>> = data
+            .iter()
+            .map(|d| Cmd(SET_JOINT_TARGET_VELOCITY, OpMode::Oneshot, d, &pure))
+            .collect();
+        c.call(&drive);
+        c.trigger();
+        c.call(&[]);
+        for s in sensors {
+            let r = c.call(&[Cmd(READ_VISION_SENSOR, OpMode::Blocking, &s.to_le_bytes(), &[])]);
+            assert!(r[0].ok);
+        }
+        c.position(robot);
+    }
+    let rate = f64::from(steps) / started.elapsed().as_secs_f64();
+    println!("legacy lockstep: {steps} steps, {rate:.0} steps/s (6 round trips a step)");
+    server.stop().unwrap();
+}
