@@ -58,7 +58,7 @@ fn bad_arguments_are_one_line_and_exit_code_2() {
 /// Start `simx-server` with `args` and read the address it says it listens on.
 fn start_server(args: &[&str]) -> (std::process::Child, String) {
     let mut child = server()
-        .args(["--port", "0"])
+        .args(["--port", "0", "--legacy-port", "0"])
         .args(args)
         .stdout(Stdio::piped())
         .stderr(Stdio::null())

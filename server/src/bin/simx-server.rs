@@ -185,15 +185,19 @@ fn run(args: Args) -> anyhow::Result<()> {
     let (bind, port, legacy_port) = (args.bind, args.port, args.legacy_port);
     rt.block_on(async move {
         let native = listen(&bind, port).await?;
-        println!("listening on {}", native.local_addr()?);
         let legacy = match legacy_port {
-            LegacyPort::On(port) => {
-                let legacy = listen(&bind, port).await?;
-                println!("legacy listening on {}", legacy.local_addr()?);
-                Some(legacy)
-            }
+            LegacyPort::On(port) => Some(listen(&bind, port).await?),
             LegacyPort::Off => None,
         };
+        // Both lines in one write, once both listeners are bound: a reader
+        // that takes the first line and closes the pipe does not make the
+        // second fail.
+        let mut lines = format!("listening on {}\n", native.local_addr()?);
+        if let Some(legacy) = &legacy {
+            lines += &format!("legacy listening on {}\n", legacy.local_addr()?);
+        }
+        print!("{lines}");
+        std::io::Write::flush(&mut std::io::stdout())?;
         simx_server::serve(native, legacy, config, stop_signal()).await?;
         anyhow::Ok(())
     })
