@@ -365,13 +365,21 @@ fn legacy_lockstep_steps_per_second() {
     let server = server(|_| {});
     let mut c = Legacy::connect(server.legacy_addr().unwrap());
     let xy = 2i32.to_le_bytes();
-    let r = c.call(&[Cmd(SET_INTEGER_SIGNAL, OpMode::Blocking, b"handle_xy_sensor\0", &xy)]);
+    let r = c.call(&[Cmd(
+        SET_INTEGER_SIGNAL,
+        OpMode::Blocking,
+        b"handle_xy_sensor\0",
+        &xy,
+    )]);
     assert!(r[0].ok);
     let wheels: Vec<i32> = ["fl", "rl", "rr", "fr"]
         .iter()
         .map(|w| c.handle(&format!("rollingJoint_{w}")))
         .collect();
-    let sensors = [c.handle("fastHokuyo_sensor1"), c.handle("fastHokuyo_sensor2")];
+    let sensors = [
+        c.handle("fastHokuyo_sensor1"),
+        c.handle("fastHokuyo_sensor2"),
+    ];
     let robot = c.handle("youBot");
     c.synchronous();
     c.start_simulation();
@@ -389,7 +397,12 @@ fn legacy_lockstep_steps_per_second() {
         c.trigger();
         c.call(&[]);
         for s in sensors {
-            let r = c.call(&[Cmd(READ_VISION_SENSOR, OpMode::Blocking, &s.to_le_bytes(), &[])]);
+            let r = c.call(&[Cmd(
+                READ_VISION_SENSOR,
+                OpMode::Blocking,
+                &s.to_le_bytes(),
+                &[],
+            )]);
             assert!(r[0].ok);
         }
         c.position(robot);
