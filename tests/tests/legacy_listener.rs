@@ -234,6 +234,29 @@ fn bad_input_closes_that_connection_and_the_others_are_served() {
 }
 
 #[test]
+fn a_connection_that_sends_no_message_is_closed_at_the_handshake_time_out() {
+    let server = server(|c| c.handshake_timeout = Duration::from_millis(300));
+    let addr = server.legacy_addr().unwrap();
+    let mut silent = TcpStream::connect(addr).unwrap();
+    silent
+        .set_read_timeout(Some(Duration::from_secs(10)))
+        .unwrap();
+    let started = std::time::Instant::now();
+    let mut buf = [0u8; 16];
+    assert_eq!(
+        silent.read(&mut buf).unwrap_or(0),
+        0,
+        "closed without a word"
+    );
+    assert!(started.elapsed() < Duration::from_secs(5));
+    // Half a message, then nothing: also a stranger that never finished.
+    assert_closed_after(addr, &packet(1, 20, 0, &[0; 5]), "half a first message");
+    let mut good = Legacy::connect(addr);
+    good.handle("youBot");
+    server.stop().unwrap();
+}
+
+#[test]
 fn a_client_that_stops_reading_is_dropped_and_the_others_are_served() {
     let server = server(|c| c.stall_timeout = Duration::from_millis(300));
     let addr = server.legacy_addr().unwrap();
