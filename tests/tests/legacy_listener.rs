@@ -293,17 +293,25 @@ fn a_client_that_stops_reading_is_dropped_and_the_others_are_served() {
 
 #[test]
 fn sixteen_legacy_clients_step_in_lockstep_without_missing_or_repeating_a_step() {
-    let server = server(|_| {});
-    let addr = server.legacy_addr().unwrap();
     let (clients, steps) = (16, 40);
+    let server = server(|c| {
+        let scene = c.sim.scene.with_robots(clients, 7).expect("16 robots fit");
+        c.sim.scene = Arc::new(scene);
+    });
+    let addr = server.legacy_addr().unwrap();
     let ready = Arc::new(Barrier::new(clients + 1));
     let started = Arc::new(Barrier::new(clients + 1));
     let threads: Vec<_> = (0..clients)
-        .map(|_| {
+        .map(|k| {
             let (ready, started) = (ready.clone(), started.clone());
             std::thread::spawn(move || {
                 let mut c = Legacy::connect(addr);
-                let robot = c.handle("youBot");
+                // One robot each: youBot, youBot#0, youBot#1, …
+                let name = match k {
+                    0 => "youBot".to_string(),
+                    k => format!("youBot#{}", k - 1),
+                };
+                let robot = c.handle(&name);
                 c.synchronous();
                 ready.wait();
                 started.wait();
