@@ -2,7 +2,6 @@
 (skipped until SIMX_SERVER names a server that has one; see conftest.py).
 The calls are those of the TRS youBot toolbox and of DQ Robotics."""
 
-import time
 
 import pytest
 
