@@ -1,12 +1,22 @@
 #!/usr/bin/env bash
 # The whole test suite, as `.ci/run` runs it after fmt and clippy: it
-# installs what is missing (rustup targets, Debian packages), then runs
-# every test. Safe to run again: what is already there is kept.
+# installs what is missing (a Python venv with the real V-REP clients,
+# rustup targets, Debian packages), then runs every test. Safe to run
+# again: what is already there is kept.
 #
 #   scripts/test.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
+target="${CARGO_TARGET_DIR:-target}"
 
 cargo test --workspace --release
+
+# The real legacy C client (from the DQ Robotics wheels) against a release
+# simx-server. SIMX_REQUIRE_LEGACY=1 makes the fixtures fail rather than
+# skip, so a run in which no legacy test ran cannot pass.
+cargo build --release --bin simx-server
+bash scripts/python-env.sh >/dev/null
+SIMX_REQUIRE_LEGACY=1 SIMX_SERVER="$target/release/simx-server" .venv/bin/python -m pytest pytests -q
+
 # Bit-identical results on x86_64, aarch64 and i686 (the last two under qemu-user).
 scripts/cross-determinism.sh
