@@ -1,0 +1,6 @@
+//! CoppeliaSim's ZeroMQ remote API for simx (WIP).
+
+pub mod error;
+pub mod zmtp;
+
+pub use error::{Error, Result};
