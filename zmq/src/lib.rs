@@ -1,5 +1,6 @@
 //! CoppeliaSim's ZeroMQ remote API for simx (WIP).
 
+pub mod cbor;
 pub mod error;
 pub mod zmtp;
 
