@@ -2,6 +2,8 @@
 
 pub mod cbor;
 pub mod error;
+pub mod path;
+pub mod tree;
 pub mod zmtp;
 
 pub use error::{Error, Result};
