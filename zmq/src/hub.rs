@@ -122,6 +122,12 @@ impl Hub {
         self.sessions.disconnect(connection);
     }
 
+    /// End a session from outside, e.g. when the simulation dropped its
+    /// native client (a synchronous client that stalled the barrier).
+    pub fn close_session(&mut self, id: SessionId) {
+        self.sessions.close(id, "the simulation dropped it");
+    }
+
     /// End the sessions idle for longer than their time-out.
     pub fn evict_idle(&mut self, now: Instant) {
         self.sessions.evict_idle(now);
