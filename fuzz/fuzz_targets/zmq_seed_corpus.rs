@@ -13,13 +13,20 @@ fn main() -> std::io::Result<()> {
     let mut stream = Vec::new();
     for line in log.lines() {
         if let Some(hex) = line.strip_prefix("C>S ") {
-            stream.extend((0..hex.len()).step_by(2).map(|i| u8::from_str_radix(&hex[i..i + 2], 16).unwrap_or(0)));
+            stream.extend(
+                (0..hex.len())
+                    .step_by(2)
+                    .map(|i| u8::from_str_radix(&hex[i..i + 2], 16).unwrap_or(0)),
+            );
         }
     }
     let zmtp = root.join("corpus/zmtp");
     std::fs::create_dir_all(&zmtp)?;
     // The first byte picks the chunk size in the target.
-    std::fs::write(zmtp.join("python-client-2.0.4"), [&[63u8][..], &stream].concat())?;
+    std::fs::write(
+        zmtp.join("python-client-2.0.4"),
+        [&[63u8][..], &stream].concat(),
+    )?;
     let requests = root.join("corpus/zmq_requests");
     std::fs::create_dir_all(&requests)?;
     let mut codec = Codec::new(Role::Rep, ZmtpLimits::default());

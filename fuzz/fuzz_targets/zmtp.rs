@@ -28,7 +28,10 @@ fn feed(role: Role, chunk: usize, data: &[u8]) {
                 Ok(Some(Event::Ready(_))) => assert!(codec.is_open()),
                 Ok(None) => break,
                 Err(_) => {
-                    assert!(codec.decode(&mut buf).is_err(), "a failed connection stays failed");
+                    assert!(
+                        codec.decode(&mut buf).is_err(),
+                        "a failed connection stays failed"
+                    );
                     return;
                 }
             }

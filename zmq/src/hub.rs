@@ -2,6 +2,7 @@
 //! reply bytes or native simx calls out, with per-uuid state (stepping,
 //! idle time-outs) kept here. Pure: no I/O, no clock but the `now` passed in.
 
+use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 use simx_protocol::{Call, Reply};
@@ -93,8 +94,13 @@ pub struct Hub {
     tree: ObjectTree,
     config: HubConfig,
     sessions: Sessions,
-    info_reply: Vec<u8>,
     next_connection: u64,
+}
+
+/// The reply to `zmqRemoteApi.info('sim')`, made once.
+fn info_reply() -> Vec<u8> {
+    static INFO: OnceLock<Vec<u8>> = OnceLock::new();
+    INFO.get_or_init(|| reply::ret(vec![sim_info()])).clone()
 }
 
 impl Hub {
@@ -104,7 +110,6 @@ impl Hub {
             tree,
             config,
             sessions: Sessions::default(),
-            info_reply: reply::ret(vec![sim_info()]),
             next_connection: 0,
         }
     }
@@ -192,7 +197,7 @@ impl Hub {
             "_*executed*_" => return Outcome::Reply(reply::ret(vec![])),
             "zmqRemoteApi.require" => return Outcome::Reply(require(&call.args)),
             "zmqRemoteApi.info" if call.args.first().and_then(Value::as_str) == Some("sim") => {
-                return Outcome::Reply(self.info_reply.clone())
+                return Outcome::Reply(info_reply())
             }
             "zmqRemoteApi.info" => return Outcome::Reply(reply::ret(vec![Value::Null])),
             _ => {}

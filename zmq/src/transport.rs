@@ -8,7 +8,7 @@ use tokio::io::{AsyncRead, AsyncReadExt, AsyncWrite, AsyncWriteExt};
 use tokio::time::{timeout, timeout_at, Instant};
 
 use crate::error::{Error, Result};
-use crate::zmtp::{Codec, Event, PeerInfo, Role, ZmtpLimits};
+use crate::zmtp::{split_request, Codec, Envelope, Event, PeerInfo, Role, ZmtpLimits};
 
 /// How long a peer may take.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -135,6 +135,21 @@ impl<S: AsyncRead + AsyncWrite + Unpin> ZmtpStream<S> {
         }
     }
 
+    /// The next request: its envelope and its one body frame; `None` when
+    /// the peer closed the connection between messages. A message that is
+    /// not a request (no delimiter, several body frames) is an error.
+    pub async fn recv_request(&mut self) -> Result<Option<(Envelope, Vec<u8>)>> {
+        match self.recv().await? {
+            Some(frames) => split_request(frames).map(Some),
+            None => Ok(None),
+        }
+    }
+
+    /// Send the reply to a request received with [`ZmtpStream::recv_request`].
+    pub async fn send_reply(&mut self, envelope: &Envelope, body: &[u8]) -> Result<()> {
+        self.send(&envelope.reply_frames(body)).await
+    }
+
     /// Send one message (for a reply: [`crate::zmtp::Envelope::reply_frames`]).
     /// Not cancel-safe: a send dropped half-way leaves the stream unusable.
     pub async fn send(&mut self, frames: &[&[u8]]) -> Result<()> {
@@ -207,10 +222,9 @@ mod tests {
                 .await
                 .unwrap();
             assert_eq!(s.peer().socket_type, "REQ");
-            let frames = s.recv().await.unwrap().unwrap();
-            let (env, body) = crate::zmtp::split_request(frames).unwrap();
+            let (env, body) = s.recv_request().await.unwrap().unwrap();
             let reply = [body, b"!".to_vec()].concat();
-            s.send(&env.reply_frames(&reply)).await.unwrap();
+            s.send_reply(&env, &reply).await.unwrap();
             s.recv().await.unwrap()
         });
         let mut c = ZmtpStream::connect(b, limits(), Timeouts::default())
