@@ -12,13 +12,14 @@
 //!   length limits;
 //! - [`request`] and [`reply`]: the remote API's request and reply maps;
 //! - [`tree`] and [`path`]: CoppeliaSim's object aliases and paths;
-//! - [`hub`]: sessions by client uuid and the `sim.*` functions
-//!   ([`dispatch`](crate::hub)), turning a request into a reply or into
-//!   native [`simx_protocol::Call`]s for the simulation task.
+//! - [`hub`]: sessions by client uuid ([`session`]) and the `sim.*`
+//!   functions (a private `dispatch` module, one file per family of calls),
+//!   turning a request into a reply or into native
+//!   [`simx_protocol::Call`]s for the simulation task.
 //!
 //! A listener accepts TCP connections, runs [`transport::ZmtpStream::accept`],
-//! and for every message splits the envelope ([`zmtp::split_request`]),
-//! hands the body to [`hub::Hub::handle`] and follows the
+//! and for every request ([`transport::ZmtpStream::recv_request`]) hands
+//! the body to [`hub::Hub::handle`] and follows the
 //! [`hub::Outcome`]: send the reply, or submit the native calls and give
 //! the answer to [`hub::Hub::resume`]. It applies [`hub::Hub::take_events`]
 //! (register or remove one native client per session), calls

@@ -22,7 +22,7 @@ const MAX_VISITS: usize = 200_000;
 pub enum PathError {
     /// Longer than the name limit.
     TooLong,
-    /// The search visited [`MAX_VISITS`] nodes.
+    /// The search visited 200,000 nodes (a wildcard path over a deep tree).
     TooComplex,
 }
 
