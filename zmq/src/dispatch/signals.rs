@@ -11,7 +11,7 @@
 //! that name, any other `signal.<name>` the native signal named
 //! `signal.<name>`, so the two name spaces stay apart as in CoppeliaSim.
 
-use simx_protocol::{Call, MAX_NAME_LEN};
+use simx_protocol::{Call, SignalKind, SignalValue, MAX_NAME_LEN};
 
 use super::args::{ApiResult, Args, WRONG_TYPE};
 use super::then::{Missing, Read, Then};
@@ -37,37 +37,39 @@ fn checked_name(name: &str) -> ApiResult<String> {
 }
 
 fn set(kind: Kind, name: String, args: Args<'_>, value_at: usize) -> ApiResult<Step> {
-    let call = match kind {
+    let value = match kind {
         Kind::Int => {
             let value = i32::try_from(args.int(value_at)?).map_err(|_| WRONG_TYPE.to_string())?;
-            Call::SetIntegerSignal { name, value }
+            SignalValue::Integer(value)
         }
-        Kind::Float => Call::SetFloatSignal {
-            name,
-            value: args.number(value_at)?,
-        },
-        Kind::Bytes => Call::SetStringSignal {
-            name,
-            value: args.bytes(value_at)?.to_vec(),
-        },
+        Kind::Float => SignalValue::Float(args.number(value_at)?),
+        Kind::Bytes => SignalValue::String(args.bytes(value_at)?.to_vec()),
     };
+    let call = Call::SetSignal { name, value };
     Ok(Step::native(vec![call], Then::Unit))
 }
 
 fn get(kind: Kind, name: String, read: Read, missing: Missing) -> ApiResult<Step> {
-    let call = match kind {
-        Kind::Int => Call::GetIntegerSignal { name },
-        Kind::Float => Call::GetFloatSignal { name },
-        Kind::Bytes => Call::GetStringSignal { name },
+    let call = Call::GetSignal {
+        kind: native_kind(kind),
+        name,
     };
     Ok(Step::native(vec![call], Then::Signal { read, missing }))
 }
 
 fn clear(kind: Kind, name: String) -> Call {
+    Call::ClearSignal {
+        kind: native_kind(kind),
+        name,
+    }
+}
+
+/// The native namespace of a kind of signal.
+fn native_kind(kind: Kind) -> SignalKind {
     match kind {
-        Kind::Int => Call::ClearIntegerSignal { name },
-        Kind::Float => Call::ClearFloatSignal { name },
-        Kind::Bytes => Call::ClearStringSignal { name },
+        Kind::Int => SignalKind::Integer,
+        Kind::Float => SignalKind::Float,
+        Kind::Bytes => SignalKind::String,
     }
 }
 

@@ -6,7 +6,7 @@ mod rig;
 use std::time::Duration;
 
 use proptest::prelude::*;
-use simx_protocol::Call;
+use simx_protocol::{Call, SignalKind, SignalValue};
 
 use crate::cbor::{decode, encode, CborLimits, Value};
 use crate::hub::{NativeAnswer, Outcome};
@@ -414,8 +414,10 @@ fn properties_carry_signals() {
     let scene = || i(-12);
     r.ret("sim.setIntProperty", vec![scene(), t("signal.count"), i(5)]);
     assert_eq!(
-        r.sim.ints.get("signal.count"),
-        Some(&5),
+        r.sim
+            .signals
+            .get(&(SignalKind::Integer, "signal.count".to_string())),
+        Some(&SignalValue::Integer(5)),
         "its own name space"
     );
     assert_eq!(

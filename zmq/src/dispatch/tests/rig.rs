@@ -4,7 +4,9 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::time::{Duration, Instant};
 
-use simx_protocol::{Call, CallResult, Reply, ReplyHeader, Value as Native};
+use simx_protocol::{
+    Call, CallResult, Reply, ReplyHeader, SignalKind, SignalValue, Value as Native,
+};
 
 use crate::cbor::{decode, encode, CborLimits, Value};
 use crate::hub::{Hub, HubConfig, NativeAnswer, NativeWork, Outcome};
@@ -41,9 +43,7 @@ pub(super) const DT: f64 = 0.05;
 pub(super) struct FakeSim {
     pub(super) state: u8,
     pub(super) step: u64,
-    pub(super) ints: BTreeMap<String, i32>,
-    pub(super) floats: BTreeMap<String, f64>,
-    pub(super) strings: BTreeMap<String, Vec<u8>>,
+    pub(super) signals: BTreeMap<(SignalKind, String), SignalValue>,
     pub(super) synchronous: BTreeSet<SessionId>,
     /// Steps the fake takes by itself before answering each empty request,
     /// while no session is synchronous.
@@ -96,35 +96,24 @@ impl FakeSim {
                 packets: vec![vec![0.5; 15], vec![342.0, 1.0, 0.1, 0.2]],
             }),
             Call::ReadVisionSensor { .. } => CallResult::Err("not a Hokuyo sensor".into()),
-            Call::SetIntegerSignal { name, value } => {
-                self.ints.insert(name.clone(), *value);
+            Call::SetSignal { name, value } => {
+                self.signals
+                    .insert((value.kind(), name.clone()), value.clone());
                 ok(Native::None)
             }
-            Call::GetIntegerSignal { name } => self
-                .ints
-                .get(name)
-                .map_or_else(none, |v| ok(Native::Int(*v))),
-            Call::ClearIntegerSignal { name } => {
-                self.ints.remove(name);
+            Call::GetSignal { kind, name } => {
+                self.signals
+                    .get(&(*kind, name.clone()))
+                    .map_or_else(none, |v| match v {
+                        SignalValue::Integer(i) => ok(Native::Int(*i)),
+                        SignalValue::Float(f) => ok(Native::Float(*f)),
+                        SignalValue::String(b) => ok(Native::Bytes(b.clone())),
+                    })
+            }
+            Call::ClearSignal { kind, name } => {
+                self.signals.remove(&(*kind, name.clone()));
                 ok(Native::None)
             }
-            Call::SetFloatSignal { name, value } => {
-                self.floats.insert(name.clone(), *value);
-                ok(Native::None)
-            }
-            Call::GetFloatSignal { name } => self
-                .floats
-                .get(name)
-                .map_or_else(none, |v| ok(Native::Float(*v))),
-            Call::SetStringSignal { name, value } => {
-                self.strings.insert(name.clone(), value.clone());
-                ok(Native::None)
-            }
-            Call::GetStringSignal { name } => self
-                .strings
-                .get(name)
-                .map_or_else(none, |v| ok(Native::Bytes(v.clone()))),
-            Call::ClearFloatSignal { .. } | Call::ClearStringSignal { .. } => ok(Native::None),
             Call::StartSimulation => {
                 self.state = 1;
                 ok(Native::None)
