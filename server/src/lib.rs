@@ -15,5 +15,5 @@ pub mod sim;
 pub mod world;
 
 pub use error::{Error, Result};
-pub use net::{run, EmbeddedServer, ServerConfig};
+pub use net::{run, run_with_zmq, EmbeddedServer, ServerConfig};
 pub use sim::{Pacing, SimConfig, SyncRule};

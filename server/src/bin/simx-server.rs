@@ -20,6 +20,11 @@ struct Args {
     /// TCP port, 0 for any free one.
     #[arg(long, value_name = "P", default_value_t = 19997)]
     port: u16,
+    /// TCP port of CoppeliaSim's ZMQ remote API (ZMTP 3, as
+    /// `coppeliasim-zmqremoteapi-client` speaks it), 0 for any free one,
+    /// `off` for none.
+    #[arg(long, value_name = "P|off", default_value = "23000", value_parser = zmq_port)]
+    zmq_port: ZmqPort,
     /// Address to listen on.
     #[arg(long, value_name = "ADDR", default_value = "127.0.0.1")]
     bind: String,
@@ -59,7 +64,9 @@ bincode frames) with calls named after V-REP's legacy remote API
 sends them. It does not speak V-REP's own wire format.";
 
 const AFTER_HELP: &str = "\
-It prints `listening on ADDR:PORT` once it accepts connections; Ctrl-C or
+It prints `listening on ADDR:PORT` once it accepts connections (and
+`zmq listening on ADDR:PORT` for the ZMQ remote API; `--zmq-port off` turns
+that listener off); Ctrl-C or
 SIGTERM stops it cleanly (a record is complete).
 Errors are one line on stderr and exit code 2.";
 
@@ -81,6 +88,19 @@ enum Sync {
     All,
     /// When any has (V-REP's rule).
     Any,
+}
+
+/// `--zmq-port`: a port, or none.
+#[derive(Debug, Clone, Copy)]
+struct ZmqPort(Option<u16>);
+
+fn zmq_port(text: &str) -> Result<ZmqPort, String> {
+    if text == "off" {
+        return Ok(ZmqPort(None));
+    }
+    text.parse::<u16>()
+        .map(|p| ZmqPort(Some(p)))
+        .map_err(|_| "a TCP port (0 for any free one) or `off`".into())
 }
 
 /// A positive number of seconds below 10⁶.
@@ -157,13 +177,24 @@ fn run(args: Args) -> anyhow::Result<()> {
     let rt = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()?;
-    let (bind, port) = (args.bind, args.port);
+    let (bind, port, zmq_port) = (args.bind, args.port, args.zmq_port.0);
     rt.block_on(async move {
         let listener = tokio::net::TcpListener::bind((bind.as_str(), port))
             .await
             .with_context(|| format!("cannot listen on {bind}:{port}"))?;
+        let zmq = match zmq_port {
+            Some(p) => Some(
+                tokio::net::TcpListener::bind((bind.as_str(), p))
+                    .await
+                    .with_context(|| format!("cannot listen for ZMQ clients on {bind}:{p}"))?,
+            ),
+            None => None,
+        };
         println!("listening on {}", listener.local_addr()?);
-        simx_server::run(listener, config, stop_signal()).await?;
+        if let Some(zmq) = &zmq {
+            println!("zmq listening on {}", zmq.local_addr()?);
+        }
+        simx_server::run_with_zmq(listener, zmq, config, stop_signal()).await?;
         anyhow::Ok(())
     })
 }

@@ -163,6 +163,13 @@ impl Core {
         self.next_id.fetch_add(1, Ordering::Relaxed)
     }
 
+    /// Register a simulation client under an id from
+    /// [`Core::new_client_id`] (a protocol whose clients are not its
+    /// connections); `None` if the simulation has stopped.
+    pub(crate) fn register(&self, id: u32, name: String) -> Option<ClientSession> {
+        self.sim.register(id, name)
+    }
+
     /// The server's settings.
     pub(crate) fn config(&self) -> &ServerConfig {
         &self.config

@@ -6,13 +6,14 @@ use std::net::SocketAddr;
 use tokio::net::TcpListener;
 use tokio::sync::oneshot;
 
-use super::{run, ServerConfig};
+use super::{run_with_zmq, ServerConfig};
 use crate::error::{Error, Result};
 
 /// A server running on its own threads, bound to a loopback port.
 #[derive(Debug)]
 pub struct EmbeddedServer {
     addr: SocketAddr,
+    zmq_addr: Option<SocketAddr>,
     stop: Option<oneshot::Sender<()>>,
     thread: Option<std::thread::JoinHandle<Result<()>>>,
 }
@@ -23,6 +24,15 @@ impl EmbeddedServer {
         let std_listener = std::net::TcpListener::bind("127.0.0.1:0")?;
         std_listener.set_nonblocking(true)?;
         let addr = std_listener.local_addr()?;
+        let zmq_listener = match config.zmq_port {
+            Some(port) => {
+                let l = std::net::TcpListener::bind(("127.0.0.1", port))?;
+                l.set_nonblocking(true)?;
+                Some(l)
+            }
+            None => None,
+        };
+        let zmq_addr = zmq_listener.as_ref().map(|l| l.local_addr()).transpose()?;
         let (stop_tx, stop_rx) = oneshot::channel::<()>();
         let thread = std::thread::Builder::new()
             .name("simx-server".into())
@@ -32,7 +42,8 @@ impl EmbeddedServer {
                     .build()?;
                 rt.block_on(async move {
                     let listener = TcpListener::from_std(std_listener)?;
-                    run(listener, config, async {
+                    let zmq = zmq_listener.map(TcpListener::from_std).transpose()?;
+                    run_with_zmq(listener, zmq, config, async {
                         let _ = stop_rx.await;
                     })
                     .await
@@ -40,6 +51,7 @@ impl EmbeddedServer {
             })?;
         Ok(EmbeddedServer {
             addr,
+            zmq_addr,
             stop: Some(stop_tx),
             thread: Some(thread),
         })
@@ -48,6 +60,11 @@ impl EmbeddedServer {
     /// The address clients connect to.
     pub fn addr(&self) -> SocketAddr {
         self.addr
+    }
+
+    /// The address ZMQ remote API clients connect to, if it listens for them.
+    pub fn zmq_addr(&self) -> Option<SocketAddr> {
+        self.zmq_addr
     }
 
     /// Shut down and wait for the server threads.

@@ -8,6 +8,7 @@
 //! | `writer.rs` | the frame writer (stall time-out) |
 //! | `frame_memory.rs` | the memory large incoming frames share |
 //! | `native.rs` | the native simx protocol (`simx_protocol`'s frames) |
+//! | `zmq.rs` | CoppeliaSim's ZMQ remote API (`simx_zmq`'s codec and hub) |
 //! | `embedded.rs` | [`EmbeddedServer`]: a server on its own thread, for tests and `simx-explore` |
 
 mod core;
@@ -16,6 +17,7 @@ mod frame_memory;
 mod native;
 mod reader;
 mod writer;
+mod zmq;
 
 use std::future::Future;
 use std::sync::Arc;
@@ -49,12 +51,16 @@ pub struct ServerConfig {
     /// all connections. A connection whose large frame does not fit waits
     /// for room before reading it; small frames never wait.
     pub frame_memory: usize,
+    /// Port of the ZMQ remote API listener an [`EmbeddedServer`] binds on
+    /// 127.0.0.1 (0: any free one); `None`: none. [`run_with_zmq`] takes
+    /// a bound listener instead.
+    pub zmq_port: Option<u16>,
 }
 
 impl ServerConfig {
     /// Defaults for a scene: real-time pacing, barrier lockstep, 10 s client
     /// time-out, 1024 clients, 10 s for a handshake and for a stalled frame,
-    /// 1 GiB for large frames being read.
+    /// 1 GiB for large frames being read, no ZMQ listener.
     pub fn new(scene: Arc<simx_scenes::Scene>) -> ServerConfig {
         ServerConfig {
             sim: SimConfig {
@@ -71,6 +77,7 @@ impl ServerConfig {
             handshake_timeout: Duration::from_secs(10),
             stall_timeout: Duration::from_secs(10),
             frame_memory: 1 << 30,
+            zmq_port: None,
         }
     }
 }
@@ -89,5 +96,23 @@ pub async fn run(
 ) -> Result<()> {
     let mut server = core::Server::start(config);
     server.listen(listener, native::Native);
+    server.serve_until(shutdown).await
+}
+
+/// Serve simx clients on `listener` and, if given, CoppeliaSim's ZMQ
+/// remote API clients on `zmq`, until `shutdown` completes: one world,
+/// one simulation task, one lockstep barrier and one record for both.
+pub async fn run_with_zmq(
+    listener: TcpListener,
+    zmq: Option<TcpListener>,
+    config: ServerConfig,
+    shutdown: impl Future<Output = ()>,
+) -> Result<()> {
+    let zmq_protocol = zmq::Zmq::new(&config.sim.scene)?;
+    let mut server = core::Server::start(config);
+    server.listen(listener, native::Native);
+    if let Some(zmq) = zmq {
+        server.listen(zmq, zmq_protocol);
+    }
     server.serve_until(shutdown).await
 }

@@ -120,16 +120,26 @@ impl ClientSession {
     /// Dropping the future before it completes leaves the batch run but
     /// its answer untaken.
     pub async fn run(&self, commands: Vec<Command>) -> Answer {
+        self.send(commands).await
+    }
+
+    /// Submit `commands` now (before this returns, so batches sent in turn
+    /// reach the simulation in that order) and give the future of its
+    /// answer, as [`ClientSession::run`] would.
+    pub fn send(&self, commands: Vec<Command>) -> impl std::future::Future<Output = Answer> {
         let (reply, answer) = oneshot::channel();
         let msg = SimMsg::Request {
             client: self.id,
             commands,
             reply,
         };
-        if self.sim.tx.send(msg).is_err() {
-            return Answer::Shutdown;
+        let sent = self.sim.tx.send(msg).is_ok();
+        async move {
+            if !sent {
+                return Answer::Shutdown;
+            }
+            answer.await.unwrap_or(Answer::Shutdown)
         }
-        answer.await.unwrap_or(Answer::Shutdown)
     }
 
     /// Completes once the simulation has dropped this client, because it
