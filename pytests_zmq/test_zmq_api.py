@@ -1,0 +1,102 @@
+"""The unmodified CoppeliaSim ZMQ remote API client against simx."""
+
+import math
+import threading
+
+K = 20
+WHEELS = ["fl", "rl", "rr", "fr"]
+
+
+def drive(sim, robot="/youBot", speed=-2.0):
+    for w in WHEELS:
+        sim.setJointTargetVelocity(sim.getObject(f"{robot}/rollingJoint_{w}"), speed)
+
+
+def test_bootstrap(sim):
+    assert sim.getSimulationTimeStep() > 0
+    assert sim.getObject("/youBot") >= 0
+
+
+def test_youbot_driven_in_stepping_mode(sim):
+    robot = sim.getObject("/youBot")
+    start = sim.getObjectPosition(robot, -1)
+    sim.setStepping(True)
+    sim.startSimulation()
+    drive(sim)
+    for _ in range(K):
+        sim.step()
+    dt = sim.getSimulationTimeStep()
+    assert math.isclose(sim.getSimulationTime(), K * dt, abs_tol=1e-9)
+    end = sim.getObjectPosition(robot, -1)
+    assert math.hypot(end[0] - start[0], end[1] - start[1]) > 0.01
+    sim.stopSimulation()
+
+
+def test_read_vision_sensor_on_both_hokuyo_sensors(sim):
+    # The thesis's scene script fills the packets only with this signal set.
+    sim.setInt32Signal("handle_xy_sensor", 2)
+    sim.setStepping(True)
+    sim.startSimulation()
+    sim.step()
+    for name in ["/youBot/fastHokuyo_sensor1", "/youBot/fastHokuyo_sensor2"]:
+        result, packet1, packet2 = sim.readVisionSensor(sim.getObject(name))
+        assert len(packet1) == 15
+        assert len(packet2) > 4
+        assert (len(packet2) - 2) % 4 == 0
+    sim.stopSimulation()
+
+
+def test_signals(sim):
+    sim.setInt32Signal("handle_xy_sensor", 2)
+    assert sim.getInt32Signal("handle_xy_sensor") == 2
+    sim.setFloatSignal("f", 1.5)
+    assert sim.getFloatSignal("f") == 1.5
+    sim.setStringSignal("s", "hello")
+    assert sim.getStringSignal("s") == "hello"
+    sim.clearInt32Signal("handle_xy_sensor")
+    assert sim.getInt32Signal("handle_xy_sensor") is None
+
+
+def test_start_stop_start_is_a_fresh_world_and_stepping_again(sim):
+    robot = sim.getObject("/youBot")
+    start = sim.getObjectPosition(robot, -1)
+    sim.setStepping(True)
+    sim.startSimulation()
+    drive(sim)
+    for _ in range(K):
+        sim.step()
+    assert sim.getObjectPosition(robot, -1) != start
+    sim.stopSimulation()
+    assert sim.setStepping(True) == 0, "a stop switches stepping off"
+    sim.startSimulation()
+    assert sim.getSimulationTime() == 0.0
+    assert sim.getObjectPosition(robot, -1) == start, "the world is fresh"
+    sim.step()
+    assert math.isclose(sim.getSimulationTime(), sim.getSimulationTimeStep())
+    sim.stopSimulation()
+
+
+def test_two_zmq_clients_in_lockstep(server):
+    a = server.client().require("sim")
+    b = server.client().require("sim")
+    a.setStepping(True)
+    b.setStepping(True)
+    a.startSimulation()
+    seen = []
+
+    def run(sim, tag):
+        for _ in range(K):
+            sim.step()
+            seen.append((tag, round(sim.getSimulationTime() / sim.getSimulationTimeStep())))
+
+    ta = threading.Thread(target=run, args=(a, "a"))
+    tb = threading.Thread(target=run, args=(b, "b"))
+    ta.start()
+    tb.start()
+    ta.join(30)
+    tb.join(30)
+    assert not ta.is_alive() and not tb.is_alive()
+    for tag in "ab":
+        steps = [s for t, s in seen if t == tag]
+        assert steps == list(range(1, K + 1)), (tag, steps)
+    a.stopSimulation()
