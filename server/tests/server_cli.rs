@@ -55,10 +55,12 @@ fn bad_arguments_are_one_line_and_exit_code_2() {
     }
 }
 
-/// Start `simx-server` with `args` and read the address it says it listens on.
+/// Start `simx-server` with `args` (and no ZMQ listener, whose default
+/// port parallel tests would share) and read the address it says it
+/// listens on.
 fn start_server(args: &[&str]) -> (std::process::Child, String) {
     let mut child = server()
-        .args(["--port", "0"])
+        .args(["--port", "0", "--zmq-port", "off"])
         .args(args)
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
@@ -106,6 +108,35 @@ fn listens_on_port_zero_and_says_where() {
     child.kill().unwrap();
     child.wait().unwrap();
     result.unwrap();
+}
+
+#[test]
+fn the_zmq_listener_on_port_zero_says_where() {
+    let mut child = server()
+        .args(["--port", "0", "--zmq-port", "0", "--scene", "empty_room"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut lines = BufReader::new(child.stdout.take().unwrap()).lines();
+    let native = lines.next().unwrap().unwrap();
+    let zmq = lines.next().unwrap().unwrap();
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(native.starts_with("listening on "), "{native}");
+    let addr = zmq
+        .strip_prefix("zmq listening on ")
+        .unwrap_or_else(|| panic!("second line: {zmq:?}"));
+    let port: u16 = addr.rsplit(':').next().unwrap().parse().unwrap();
+    assert_ne!(port, 0);
+}
+
+#[test]
+fn a_bad_zmq_port_is_one_line_and_exit_code_2() {
+    let out = server().args(["--zmq-port", "of"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--zmq-port") && err.contains("off"), "{err}");
 }
 
 /// A record file in the tests' scratch directory, and a server recording to it.
