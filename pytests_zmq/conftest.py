@@ -33,11 +33,11 @@ def unavailable(why):
 class Server:
     """A running simx-server; `port` is its ZMQ port."""
 
-    def __init__(self, scene="thesis_room"):
+    def __init__(self, scene="thesis_room", extra=()):
         binary = server_binary()
         if not binary.exists():
             unavailable(f"no simx-server at {binary}")
-        args = [str(binary), "--scene", scene, "--port", "0", "--zmq-port", "0", "--mode", "sync"]
+        args = [str(binary), "--scene", scene, "--port", "0", "--zmq-port", "0", "--mode", "sync", *extra]
         help_text = subprocess.run([str(binary), "--help"], capture_output=True, text=True).stdout
         if "--legacy-port" in help_text:
             args += ["--legacy-port", "off"]

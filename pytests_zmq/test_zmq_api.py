@@ -2,6 +2,9 @@
 
 import math
 import threading
+import time
+
+from conftest import Server
 
 K = 20
 WHEELS = ["fl", "rl", "rr", "fr"]
@@ -100,3 +103,42 @@ def test_two_zmq_clients_in_lockstep(server):
         steps = [s for t, s in seen if t == tag]
         assert steps == list(range(1, K + 1)), (tag, steps)
     a.stopSimulation()
+
+
+def test_a_stalled_stepping_client_is_dropped_after_the_client_timeout():
+    server = Server(extra=["--client-timeout", "1"])
+    try:
+        stalled = server.client().require("sim")
+        going = server.client().require("sim")
+        stalled.setStepping(True)
+        going.setStepping(True)
+        going.startSimulation()
+        started = time.monotonic()
+        going.step()  # waits for `stalled` until the server drops it
+        waited = time.monotonic() - started
+        assert 0.5 < waited < 5, waited
+        for _ in range(K):
+            going.step()
+        assert round(going.getSimulationTime() / going.getSimulationTimeStep()) == K + 1
+    finally:
+        server.stop()
+
+
+def test_a_dropped_client_is_told_and_then_served_anew():
+    server = Server(extra=["--client-timeout", "1"])
+    try:
+        stalled = server.client().require("sim")
+        going = server.client().require("sim")
+        stalled.setStepping(True)
+        going.setStepping(True)
+        going.startSimulation()
+        going.step()
+        try:
+            stalled.getSimulationTime()
+            told = False
+        except Exception as e:  # the client raises the server's error text
+            told = "no sim.step within the client time-out" in str(e)
+        assert told, "the dropped client's next call says why"
+        assert stalled.getSimulationTime() >= 0, "then its uuid is a new session"
+    finally:
+        server.stop()
