@@ -11,7 +11,12 @@ fi
 # The venv is not part of the repository.
 echo '*' > "$venv/.gitignore"
 want=(coppeliasim-zmqremoteapi-client==2.0.4 pyzmq==27.1.0 cbor2==5.7.1 pytest==8.4.2)
-if ! "$venv/bin/python" -m pip freeze 2>/dev/null | grep -qx 'coppeliasim-zmqremoteapi-client==2.0.4'; then
-    "$venv/bin/python" -m pip install --quiet "${want[@]}" >&2
-fi
+# pip freeze spells names with underscores and any case; compare normalised.
+have="$("$venv/bin/python" -m pip freeze 2>/dev/null | tr '_A-Z' '-a-z')"
+for pin in "${want[@]}"; do
+    if ! grep -qx -- "$pin" <<<"$have"; then
+        "$venv/bin/python" -m pip install --quiet "${want[@]}" >&2
+        break
+    fi
+done
 echo "$venv/bin/python"
