@@ -180,9 +180,12 @@ fn hostile_peers_are_closed_while_a_client_is_served() {
         let mut big = ZmtpStream::connect(tcp, ZmtpLimits::default(), Timeouts::default())
             .await
             .unwrap();
+        // A 1 MiB body that is not one CBOR item: an error reply, not a close.
         let huge = vec![0u8; 1 << 20];
-        let sent = tokio::time::timeout(Duration::from_secs(5), big.send(&[b"", &huge])).await;
-        let _ = sent;
+        big.send(&[b"", &huge]).await.unwrap();
+        let frames = big.stream_reply().await;
+        let reply = decode(&frames[1], &CborLimits::default()).unwrap();
+        assert!(reply.get("err").is_some(), "{reply:?}");
         still_served(&mut good).await;
         let mut header = vec![0x02];
         header.extend_from_slice(&(1u64 << 30).to_be_bytes());
@@ -197,6 +200,21 @@ fn hostile_peers_are_closed_while_a_client_is_served() {
         still_served(&mut bad).await;
         still_served(&mut good).await;
     });
+}
+
+/// The next message on a bare ZMTP stream, within 10 s.
+trait ReplyWithin {
+    async fn stream_reply(&mut self) -> Vec<Vec<u8>>;
+}
+
+impl ReplyWithin for ZmtpStream<TcpStream> {
+    async fn stream_reply(&mut self) -> Vec<Vec<u8>> {
+        tokio::time::timeout(Duration::from_secs(10), self.recv())
+            .await
+            .expect("a reply within 10 s")
+            .unwrap()
+            .expect("a reply, not a close")
+    }
 }
 
 /// A REQ peer's greeting and READY, as libzmq sends them.
