@@ -19,6 +19,9 @@ cargo build --release --bin simx-server
 bash scripts/python-env.sh >/dev/null
 SIMX_REQUIRE_LEGACY=1 SIMX_SERVER="$target/release/simx-server" .venv/bin/python -m pytest pytests -q
 
+# The unmodified CoppeliaSim ZMQ remote API client (same venv) against it.
+SIMX_REQUIRE_ZMQ=1 SIMX_SERVER="$target/release/simx-server" .venv/bin/python -m pytest pytests_zmq -q
+
 # The live view's page in headless Chromium (installed when missing), and
 # its MCAP files read by the `mcap` package from PyPI (in a scratch venv).
 scripts/view-screenshot.sh

@@ -22,8 +22,13 @@ struct Args {
     port: u16,
     /// TCP port of V-REP's legacy remote API (simxStart's port), 0 for any
     /// free one, `off` for no legacy listener.
-    #[arg(long, value_name = "P|off", default_value = "19997", value_parser = legacy_port)]
-    legacy_port: LegacyPort,
+    #[arg(long, value_name = "P|off", default_value = "19997", value_parser = listener_port)]
+    legacy_port: ListenerPort,
+    /// TCP port of CoppeliaSim's ZMQ remote API (ZMTP 3, as
+    /// `coppeliasim-zmqremoteapi-client` speaks it), 0 for any free one,
+    /// `off` for none.
+    #[arg(long, value_name = "P|off", default_value = "23000", value_parser = listener_port)]
+    zmq_port: ListenerPort,
     /// Address to listen on.
     #[arg(long, value_name = "ADDR", default_value = "127.0.0.1")]
     bind: String,
@@ -57,16 +62,19 @@ struct Args {
 }
 
 const ABOUT: &str = "\
-Serve a scene over TCP in two protocols at once, over one world: the simx wire
-protocol (length-prefixed bincode frames, --port, default 19998), as the simx
-client library sends it, and V-REP's own legacy remote API (--legacy-port,
+Serve a scene over TCP in three protocols at once, over one world: the simx
+wire protocol (length-prefixed bincode frames, --port, default 19998), as the
+simx client library sends it; V-REP's own legacy remote API (--legacy-port,
 default 19997), as unmodified simx* clients send it (the C library, MATLAB's
-remApi, Python's sim.py / vrep.py, DQ Robotics' DQ_VrepInterface).";
+remApi, Python's sim.py / vrep.py, DQ Robotics' DQ_VrepInterface); and
+CoppeliaSim's ZMQ remote API (--zmq-port, default 23000), as the unmodified
+coppeliasim-zmqremoteapi-client sends it.";
 
 const AFTER_HELP: &str = "\
-It prints `listening on ADDR:PORT` (native) and then `legacy listening on
-ADDR:PORT` once it accepts connections; Ctrl-C or SIGTERM stops it cleanly
-(a record is complete).
+It prints `listening on ADDR:PORT` (native), then `legacy listening on
+ADDR:PORT` and `zmq listening on ADDR:PORT` for the listeners that are on,
+once it accepts connections; Ctrl-C or SIGTERM stops it cleanly (a record
+is complete).
 Errors are one line on stderr and exit code 2.";
 
 /// `--mode`.
@@ -89,22 +97,22 @@ enum Sync {
     Any,
 }
 
-/// `--legacy-port`: a port, or none.
+/// `--legacy-port` and `--zmq-port`: a port, or none.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum LegacyPort {
+enum ListenerPort {
     /// Listen on this port (0: any free one).
     On(u16),
-    /// No legacy listener.
+    /// No such listener.
     Off,
 }
 
 /// A port number, or `off`.
-fn legacy_port(text: &str) -> Result<LegacyPort, String> {
+fn listener_port(text: &str) -> Result<ListenerPort, String> {
     if text.eq_ignore_ascii_case("off") {
-        return Ok(LegacyPort::Off);
+        return Ok(ListenerPort::Off);
     }
     text.parse::<u16>()
-        .map(LegacyPort::On)
+        .map(ListenerPort::On)
         .map_err(|_| "a port number (0..=65535) or `off`".into())
 }
 
@@ -182,23 +190,31 @@ fn run(args: Args) -> anyhow::Result<()> {
     let rt = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()?;
-    let (bind, port, legacy_port) = (args.bind, args.port, args.legacy_port);
+    let (bind, port) = (args.bind, args.port);
+    let (legacy_port, zmq_port) = (args.legacy_port, args.zmq_port);
     rt.block_on(async move {
         let native = listen(&bind, port).await?;
         let legacy = match legacy_port {
-            LegacyPort::On(port) => Some(listen(&bind, port).await?),
-            LegacyPort::Off => None,
+            ListenerPort::On(port) => Some(listen(&bind, port).await?),
+            ListenerPort::Off => None,
         };
-        // Both lines in one write, once both listeners are bound: a reader
+        let zmq = match zmq_port {
+            ListenerPort::On(port) => Some(listen(&bind, port).await?),
+            ListenerPort::Off => None,
+        };
+        // Every line in one write, once every listener is bound: a reader
         // that takes the first line and closes the pipe does not make the
-        // second fail.
+        // others fail.
         let mut lines = format!("listening on {}\n", native.local_addr()?);
         if let Some(legacy) = &legacy {
             lines += &format!("legacy listening on {}\n", legacy.local_addr()?);
         }
+        if let Some(zmq) = &zmq {
+            lines += &format!("zmq listening on {}\n", zmq.local_addr()?);
+        }
         print!("{lines}");
         std::io::Write::flush(&mut std::io::stdout())?;
-        simx_server::serve(native, legacy, config, stop_signal()).await?;
+        simx_server::serve(native, legacy, zmq, config, stop_signal()).await?;
         anyhow::Ok(())
     })
 }

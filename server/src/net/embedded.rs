@@ -14,12 +14,14 @@ use crate::error::{Error, Result};
 pub struct EmbeddedServer {
     addr: SocketAddr,
     legacy_addr: Option<SocketAddr>,
+    zmq_addr: Option<SocketAddr>,
     stop: Option<oneshot::Sender<()>>,
     thread: Option<std::thread::JoinHandle<Result<()>>>,
 }
 
 impl EmbeddedServer {
-    /// Bind `127.0.0.1:0` and serve `config` on a background runtime.
+    /// Bind `127.0.0.1:0` and serve `config` on a background runtime (and
+    /// the ZMQ remote API on `127.0.0.1:`[`ServerConfig::zmq_port`] if set).
     pub fn start(config: ServerConfig) -> Result<EmbeddedServer> {
         EmbeddedServer::spawn(config, false)
     }
@@ -35,6 +37,8 @@ impl EmbeddedServer {
         let legacy = with_legacy.then(loopback).transpose()?;
         let addr = native.local_addr()?;
         let legacy_addr = legacy.as_ref().map(|l| l.local_addr()).transpose()?;
+        let zmq = config.zmq_port.map(|port| bound(port)).transpose()?;
+        let zmq_addr = zmq.as_ref().map(|l| l.local_addr()).transpose()?;
         let (stop_tx, stop_rx) = oneshot::channel::<()>();
         let thread = std::thread::Builder::new()
             .name("simx-server".into())
@@ -45,7 +49,8 @@ impl EmbeddedServer {
                 rt.block_on(async move {
                     let native = TcpListener::from_std(native)?;
                     let legacy = legacy.map(TcpListener::from_std).transpose()?;
-                    serve(native, legacy, config, async {
+                    let zmq = zmq.map(TcpListener::from_std).transpose()?;
+                    serve(native, legacy, zmq, config, async {
                         let _ = stop_rx.await;
                     })
                     .await
@@ -54,6 +59,7 @@ impl EmbeddedServer {
         Ok(EmbeddedServer {
             addr,
             legacy_addr,
+            zmq_addr,
             stop: Some(stop_tx),
             thread: Some(thread),
         })
@@ -67,6 +73,11 @@ impl EmbeddedServer {
     /// The legacy listener's address, if it has one.
     pub fn legacy_addr(&self) -> Option<SocketAddr> {
         self.legacy_addr
+    }
+
+    /// The address ZMQ remote API clients connect to, if it listens for them.
+    pub fn zmq_addr(&self) -> Option<SocketAddr> {
+        self.zmq_addr
     }
 
     /// Shut down and wait for the server threads.
@@ -89,7 +100,12 @@ impl EmbeddedServer {
 
 /// A non-blocking listener on a free loopback port.
 fn loopback() -> Result<std::net::TcpListener> {
-    let listener = std::net::TcpListener::bind("127.0.0.1:0")?;
+    bound(0)
+}
+
+/// A non-blocking listener on loopback port `port` (0: a free one).
+fn bound(port: u16) -> Result<std::net::TcpListener> {
+    let listener = std::net::TcpListener::bind(("127.0.0.1", port))?;
     listener.set_nonblocking(true)?;
     Ok(listener)
 }

@@ -9,6 +9,7 @@
 //! | `frame_memory.rs` | the memory large incoming frames share |
 //! | `native.rs` | the native simx protocol (`simx_protocol`'s frames) |
 //! | `legacy.rs` | V-REP's legacy remote API (`simx_legacy`'s codec and sessions) |
+//! | `zmq.rs` | CoppeliaSim's ZMQ remote API (`simx_zmq`'s codec and hub) |
 //! | `embedded.rs` | [`EmbeddedServer`]: a server on its own thread, for tests and `simx-explore` |
 
 mod core;
@@ -18,6 +19,7 @@ mod legacy;
 mod native;
 mod reader;
 mod writer;
+mod zmq;
 
 use std::future::Future;
 use std::sync::Arc;
@@ -51,12 +53,16 @@ pub struct ServerConfig {
     /// all connections. A connection whose large frame does not fit waits
     /// for room before reading it; small frames never wait.
     pub frame_memory: usize,
+    /// Port of the ZMQ remote API listener an [`EmbeddedServer`] binds on
+    /// 127.0.0.1 (0: any free one); `None`: none. [`run_with_zmq`] takes
+    /// a bound listener instead.
+    pub zmq_port: Option<u16>,
 }
 
 impl ServerConfig {
     /// Defaults for a scene: real-time pacing, barrier lockstep, 10 s client
     /// time-out, 1024 clients, 10 s for a handshake and for a stalled frame,
-    /// 1 GiB for large frames being read.
+    /// 1 GiB for large frames being read, no ZMQ listener.
     pub fn new(scene: Arc<simx_scenes::Scene>) -> ServerConfig {
         ServerConfig {
             sim: SimConfig {
@@ -73,6 +79,7 @@ impl ServerConfig {
             handshake_timeout: Duration::from_secs(10),
             stall_timeout: Duration::from_secs(10),
             frame_memory: 1 << 30,
+            zmq_port: None,
         }
     }
 }
@@ -89,22 +96,28 @@ pub async fn run(
     config: ServerConfig,
     shutdown: impl Future<Output = ()>,
 ) -> Result<()> {
-    serve(listener, None, config, shutdown).await
+    serve(listener, None, None, config, shutdown).await
 }
 
-/// Serve the native protocol on `native` and, if given, V-REP's legacy
-/// remote API on `legacy`, both over one world, one simulation task, one
-/// lockstep barrier and one record, until `shutdown` completes (as [`run`]).
+/// Serve the native protocol on `native` and, where given, V-REP's legacy
+/// remote API on `legacy` and CoppeliaSim's ZMQ remote API on `zmq`, all
+/// over one world, one simulation task, one lockstep barrier and one
+/// record, until `shutdown` completes (as [`run`]).
 pub async fn serve(
     native: TcpListener,
     legacy: Option<TcpListener>,
+    zmq: Option<TcpListener>,
     config: ServerConfig,
     shutdown: impl Future<Output = ()>,
 ) -> Result<()> {
+    let zmq_protocol = zmq.is_some().then(|| zmq::Zmq::new(&config.sim.scene)).transpose()?;
     let mut server = core::Server::start(config);
     server.listen(native, native::Native);
     if let Some(legacy) = legacy {
         server.listen(legacy, legacy::Legacy::default());
+    }
+    if let (Some(zmq), Some(protocol)) = (zmq, zmq_protocol) {
+        server.listen(zmq, protocol);
     }
     server.serve_until(shutdown).await
 }
