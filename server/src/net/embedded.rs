@@ -37,7 +37,7 @@ impl EmbeddedServer {
         let legacy = with_legacy.then(loopback).transpose()?;
         let addr = native.local_addr()?;
         let legacy_addr = legacy.as_ref().map(|l| l.local_addr()).transpose()?;
-        let zmq = config.zmq_port.map(|port| bound(port)).transpose()?;
+        let zmq = config.zmq_port.map(bound).transpose()?;
         let zmq_addr = zmq.as_ref().map(|l| l.local_addr()).transpose()?;
         let (stop_tx, stop_rx) = oneshot::channel::<()>();
         let thread = std::thread::Builder::new()

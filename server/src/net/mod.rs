@@ -110,7 +110,10 @@ pub async fn serve(
     config: ServerConfig,
     shutdown: impl Future<Output = ()>,
 ) -> Result<()> {
-    let zmq_protocol = zmq.is_some().then(|| zmq::Zmq::new(&config.sim.scene)).transpose()?;
+    let zmq_protocol = zmq
+        .is_some()
+        .then(|| zmq::Zmq::new(&config.sim.scene))
+        .transpose()?;
     let mut server = core::Server::start(config);
     server.listen(native, native::Native);
     if let Some(legacy) = legacy {
