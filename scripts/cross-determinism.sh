@@ -18,7 +18,11 @@
 #     on any machine, so those records differ in order but not in digests);
 #   - each target replays the native record with every digest matching, and
 #     the native server replays each target's record (a record made on one
-#     architecture replays on another).
+#     architecture replays on another);
+#   - lockstep runs driven through the other protocols (the real legacy C
+#     client running examples/legacy/thesis_loop.py, the real ZMQ client
+#     running examples/zmq/thesis_loop.py, against the native server with
+#     --record) replay on every target with every step's digest matching.
 # The last line is "cross-determinism: N passed, M failed"; exit 1 on any failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -146,12 +150,40 @@ replay() { # replaying-target record-target name
     fi
 }
 
+# A native server recording while a real client of another protocol runs
+# its thesis-loop example in lockstep. Needs the venv of scripts/python-env.sh.
+protocol_run() { # name listening-prefix example
+    local dir="$WORK/$(label "")/$1" port pid i
+    rm -rf "$dir"
+    mkdir -p "$dir"
+    target/release/simx-server --port 0 --legacy-port 0 --zmq-port 0 --mode sync \
+        --record "$dir/run.rec" >"$dir/server.out" 2>"$dir/server.err" &
+    pid=$!
+    for i in $(seq 200); do
+        grep -q "^$2 listening on " "$dir/server.out" && break
+        sleep 0.05
+    done
+    port=$(sed -n "s/^$2 listening on .*://p" "$dir/server.out")
+    if [[ -z $port ]]; then
+        fail "$1: the server did not start (see $dir/server.err)"
+    elif .venv/bin/python "$3" --port "$port" --steps 200 >"$dir/client.log" 2>&1; then
+        pass "$1: $3 ran against the native server"
+    else
+        fail "$1: $3 failed (see $dir/client.log)"
+    fi
+    kill -TERM "$pid" 2>/dev/null || true
+    wait "$pid" || true
+}
+
 main() {
     local start=$SECONDS t
     install_missing
     build ""
     for t in $TARGETS; do build "$t"; done
     log "built in $((SECONDS - start)) s"
+    [[ -x .venv/bin/python ]] || bash scripts/python-env.sh >/dev/null
+    protocol_run legacy_lockstep legacy examples/legacy/thesis_loop.py
+    protocol_run zmq_lockstep zmq examples/zmq/thesis_loop.py
     for t in "" $TARGETS; do
         mkdir -p "$WORK/$(label "$t")"
         golden "$t"
@@ -160,6 +192,8 @@ main() {
     done
     for t in $TARGETS; do
         compare_record "$t" thesis_room
+        replay "$t" "" legacy_lockstep
+        replay "$t" "" zmq_lockstep
         for run in thesis_room multi_robot; do
             compare_summary "$t" "$run"
             replay "$t" "" "$run"
