@@ -29,6 +29,9 @@ cd "$(dirname "$0")/.."
 
 TARGETS=${SIMX_CROSS_TARGETS:-"aarch64-unknown-linux-gnu i686-unknown-linux-gnu"}
 WORK=${SIMX_CROSS_WORK:-target/cross-determinism}
+# The emulated targets build outside the checkout, so that later runs on this
+# machine (another clone, another commit) reuse the compiled dependencies.
+CROSS_TARGET_DIR=${SIMX_CROSS_TARGET_DIR:-${XDG_CACHE_HOME:-$HOME/.cache}/simx/cross-target}
 PASSED=0
 FAILED=0
 
@@ -67,23 +70,37 @@ use_target() {
     export "${p}_RUNNER=$(qemu_of "$1") -L $(sysroot_of "$1")"
 }
 
-build() { # target ("" for native)
-    local args=(--release --bin simx-server --bin simx-explore)
-    if [[ -n $1 ]]; then
-        use_target "$1"
-        args+=(--target "$1")
-    fi
-    cargo build -q "${args[@]}"
+# The two binaries and the golden test in one cargo run, so that every crate
+# is compiled once with one feature set. Natively the selection is the
+# workspace's, as `cargo test --workspace` left it, so nothing is rebuilt.
+WHAT=(--bin simx-server --bin simx-explore --test golden)
+build_native() { cargo build -q --release --workspace "${WHAT[@]}"; }
+
+# Both emulated targets in one cargo run (it interleaves their crates), with
+# no debug info: it is never read here and costs compile and link time.
+build_cross() {
+    local args=(--release -p simx-server -p simx-explorer "${WHAT[@]}") t
+    for t in $TARGETS; do
+        use_target "$t"
+        args+=(--target "$t")
+    done
+    CARGO_PROFILE_RELEASE_DEBUG=0 cargo build -q --target-dir "$CROSS_TARGET_DIR" "${args[@]}"
 }
 
-bin_dir() { if [[ -n $1 ]]; then echo "target/$1/release"; else echo target/release; fi; }
+bin_dir() { if [[ -n $1 ]]; then echo "$CROSS_TARGET_DIR/$1/release"; else echo target/release; fi; }
 runner() { if [[ -n $1 ]]; then echo "$(qemu_of "$1") -L $(sysroot_of "$1")"; fi; }
 label() { echo "${1:-x86_64-native}"; }
 
 golden() { # target
-    local args=(--release -p simx-server --test golden -q)
-    [[ -n $1 ]] && args+=(--target "$1")
-    if cargo test "${args[@]}" >"$WORK/$(label "$1")/golden.log" 2>&1; then
+    local log rc=0
+    log="$WORK/$(label "$1")/golden.log"
+    if [[ -n $1 ]]; then
+        CARGO_PROFILE_RELEASE_DEBUG=0 cargo test -q --release --target-dir "$CROSS_TARGET_DIR" \
+            -p simx-server -p simx-explorer --target "$1" --test golden >"$log" 2>&1 || rc=$?
+    else
+        cargo test -q --release --workspace --test golden >"$log" 2>&1 || rc=$?
+    fi
+    if ((rc == 0)); then
         pass "$(label "$1"): golden test"
     else
         fail "$(label "$1"): golden test (see $WORK/$(label "$1")/golden.log)"
@@ -178,9 +195,9 @@ protocol_run() { # name listening-prefix example
 main() {
     local start=$SECONDS t
     install_missing
-    build ""
-    for t in $TARGETS; do build "$t"; done
-    log "built in $((SECONDS - start)) s"
+    build_native
+    build_cross
+    log "built in $((SECONDS - start)) s (emulated targets in $CROSS_TARGET_DIR)"
     [[ -x .venv/bin/python ]] || bash scripts/python-env.sh >/dev/null
     protocol_run legacy_lockstep legacy examples/legacy/thesis_loop.py
     protocol_run zmq_lockstep zmq examples/zmq/thesis_loop.py

@@ -23,6 +23,18 @@ fn draw(rng: &mut ChaCha8Rng, var: &Matrix3<f64>) -> Vector3<f64> {
 }
 
 /// The pose NEES of every step of one run of map-based localisation.
+/// The normalised estimation error squared of the filter's pose against `truth`.
+fn nees(ekf: &Ekf, truth: Pose) -> f64 {
+    let est = ekf.pose();
+    let e = Vector3::new(
+        truth[0] - est[0],
+        truth[1] - est[1],
+        angdiff(truth[2], est[2]),
+    );
+    let pi = ekf.pose_covariance().try_inverse().unwrap();
+    (e.transpose() * pi * e)[(0, 0)]
+}
+
 fn nees_run(seed: u64) -> Vec<f64> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let landmarks: Vec<[f64; 2]> = (0..12)
@@ -56,14 +68,7 @@ fn nees_run(seed: u64) -> Vec<f64> {
                 ekf.update_landmark(i, noisy).unwrap();
             }
         }
-        let est = ekf.pose();
-        let e = Vector3::new(
-            truth[0] - est[0],
-            truth[1] - est[1],
-            angdiff(truth[2], est[2]),
-        );
-        let pi = ekf.pose_covariance().try_inverse().unwrap();
-        out.push((e.transpose() * pi * e)[(0, 0)]);
+        out.push(nees(&ekf, truth));
     }
     out
 }
@@ -110,14 +115,7 @@ fn a_filter_that_ignores_its_odometry_noise_is_caught_inconsistent() {
         let n = draw(&mut rng, &v);
         truth = compose(truth, [inc[0] + n[0], inc[1] + n[1], inc[2] + n[2]]);
         ekf.predict(inc, &(v * 0.01)).unwrap();
-        let est = ekf.pose();
-        let e = Vector3::new(
-            truth[0] - est[0],
-            truth[1] - est[1],
-            angdiff(truth[2], est[2]),
-        );
-        let pi = ekf.pose_covariance().try_inverse().unwrap();
-        worst = worst.max((e.transpose() * pi * e)[(0, 0)]);
+        worst = worst.max(nees(&ekf, truth));
     }
     assert!(
         worst > chi2::quantile(3, 0.999).unwrap(),

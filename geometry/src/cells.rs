@@ -106,10 +106,38 @@ pub fn disc_offsets(reach: i64, limit_squared: f64) -> Vec<(i64, i64)> {
         .collect()
 }
 
+/// The 0-based index, along one axis of `n` cells, of the cell holding a
+/// point `offset` metres past the grid's lower edge at `resolution` cells per
+/// metre. Cells are left-open and right-closed, as MATLAB's `world2grid`
+/// counts them, except that the lower edge itself belongs to the first cell.
+/// `None` past either end or for a non-finite offset.
+pub fn axis_cell(offset: f64, resolution: f64, n: usize) -> Option<usize> {
+    if !offset.is_finite() || offset < -1e-12 {
+        return None;
+    }
+    let k = (offset * resolution).ceil();
+    let k = if k < 1.0 { 1.0 } else { k };
+    if k > n as f64 {
+        return None;
+    }
+    Some(k as usize - 1)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    #[test]
+    fn axis_cells_are_left_open_right_closed() {
+        assert_eq!(axis_cell(0.0, 10.0, 5), Some(0));
+        assert_eq!(axis_cell(0.1, 10.0, 5), Some(0));
+        assert_eq!(axis_cell(0.1001, 10.0, 5), Some(1));
+        assert_eq!(axis_cell(0.5, 10.0, 5), Some(4));
+        assert_eq!(axis_cell(0.5001, 10.0, 5), None);
+        assert_eq!(axis_cell(-0.01, 10.0, 5), None);
+        assert_eq!(axis_cell(f64::NAN, 10.0, 5), None);
+    }
 
     #[test]
     fn neighbours_stay_on_the_grid() {

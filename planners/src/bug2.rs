@@ -211,14 +211,7 @@ fn edgelist(grid: &Grid, start: Point) -> Vec<Point> {
 mod tests {
     use super::*;
 
-    fn grid_from(rows: &[&str]) -> Grid {
-        let cols = rows[0].len();
-        let mut occ = Vec::new();
-        for line in rows.iter().rev() {
-            occ.extend(line.bytes().map(|b| b == b'#'));
-        }
-        Grid::from_cells(cols, rows.len(), occ).unwrap()
-    }
+    use crate::grid::test_grids::grid_from;
 
     #[test]
     fn straight_line_when_free() {

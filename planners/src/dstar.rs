@@ -387,20 +387,10 @@ mod tests {
     use super::*;
     use crate::{DistanceMap, Metric};
 
+    use crate::grid::test_grids::{grid_from, MAZE};
+
     fn maze() -> Grid {
-        let rows = [
-            ".#.......#",
-            ".#.#####.#",
-            ".#.#...#..",
-            "...#.#.##.",
-            "####.#....",
-            "......###.",
-        ];
-        let mut occ = Vec::new();
-        for line in rows.iter().rev() {
-            occ.extend(line.bytes().map(|b| b == b'#'));
-        }
-        Grid::from_cells(10, 6, occ).unwrap()
+        grid_from(&MAZE)
     }
 
     fn assert_matches_dxform(d: &Dstar, grid: &Grid, goal: Cell) {

@@ -27,6 +27,18 @@ use crate::PlanError;
 /// √2 as the toolbox uses it (`np.sqrt(2)`, correctly rounded).
 pub const ROOT2: f64 = std::f64::consts::SQRT_2;
 
+/// The eight moves `(dcol, drow, length in cells)`, row by row from −y, −x first.
+pub(crate) const EIGHT_MOVES: [(i64, i64, f64); 8] = [
+    (-1, -1, ROOT2),
+    (0, -1, 1.0),
+    (1, -1, ROOT2),
+    (-1, 0, 1.0),
+    (1, 0, 1.0),
+    (-1, 1, ROOT2),
+    (0, 1, 1.0),
+    (1, 1, ROOT2),
+];
+
 /// How cells connect.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Metric {
@@ -40,19 +52,9 @@ pub enum Metric {
 impl Metric {
     /// `(dcol, drow, weight)` of every move.
     fn moves(self) -> &'static [(i64, i64, f64)] {
-        const EIGHT: [(i64, i64, f64); 8] = [
-            (-1, -1, ROOT2),
-            (0, -1, 1.0),
-            (1, -1, ROOT2),
-            (-1, 0, 1.0),
-            (1, 0, 1.0),
-            (-1, 1, ROOT2),
-            (0, 1, 1.0),
-            (1, 1, ROOT2),
-        ];
         const FOUR: [(i64, i64, f64); 4] = [(0, -1, 1.0), (-1, 0, 1.0), (1, 0, 1.0), (0, 1, 1.0)];
         match self {
-            Metric::Euclidean => &EIGHT,
+            Metric::Euclidean => &EIGHT_MOVES,
             Metric::Cityblock => &FOUR,
         }
     }
@@ -314,15 +316,7 @@ pub(crate) fn wave(grid: &Grid, goal: Cell, metric: Metric) -> Vec<f64> {
 mod tests {
     use super::*;
 
-    fn grid_from(rows: &[&str]) -> Grid {
-        // Text rows top first; '#' is an obstacle.
-        let cols = rows[0].len();
-        let mut occ = Vec::new();
-        for line in rows.iter().rev() {
-            occ.extend(line.bytes().map(|b| b == b'#'));
-        }
-        Grid::from_cells(cols, rows.len(), occ).unwrap()
-    }
+    use crate::grid::test_grids::{grid_from, MAZE};
 
     #[test]
     fn open_grid_distances_are_octile() {
@@ -350,14 +344,7 @@ mod tests {
 
     #[test]
     fn dijkstra_matches_the_wave_on_a_maze() {
-        let g = grid_from(&[
-            ".#.......#",
-            ".#.#####.#",
-            ".#.#...#..",
-            "...#.#.##.",
-            "####.#....",
-            "......###.",
-        ]);
+        let g = grid_from(&MAZE);
         for metric in [Metric::Euclidean, Metric::Cityblock] {
             let m = DistanceMap::new(&g, (0, 5), metric).unwrap();
             let w = wave(&g, (0, 5), metric);

@@ -8,6 +8,7 @@
 //! left-open and right-closed on each axis (`world2grid`), and a cell's world
 //! point is its centre (`grid2world`).
 
+use simx_geometry::cells::axis_cell;
 use simx_geometry::Vec2;
 
 use crate::PlanError;
@@ -187,18 +188,6 @@ impl Grid {
     }
 }
 
-fn axis_cell(offset: f64, resolution: f64, n: usize) -> Option<usize> {
-    if !offset.is_finite() || offset < -1e-12 {
-        return None;
-    }
-    let k = (offset * resolution).ceil();
-    let k = if k < 1.0 { 1.0 } else { k };
-    if k > n as f64 {
-        return None;
-    }
-    Some(k as usize - 1)
-}
-
 /// Length of a cell path in cells: 1 per side step, √2 per diagonal step,
 /// the Euclidean distance otherwise (summed in path order).
 pub fn path_length(cells: &[Cell]) -> f64 {
@@ -210,6 +199,31 @@ pub fn path_length(cells: &[Cell]) -> f64 {
             (dx * dx + dy * dy).sqrt()
         })
         .sum()
+}
+
+/// Small grids written as text, for the planners' tests.
+#[cfg(test)]
+pub(crate) mod test_grids {
+    use super::Grid;
+
+    /// A 10 × 6 maze with one way through.
+    pub(crate) const MAZE: [&str; 6] = [
+        ".#.......#",
+        ".#.#####.#",
+        ".#.#...#..",
+        "...#.#.##.",
+        "####.#....",
+        "......###.",
+    ];
+
+    /// A grid from text rows, top row first; `#` is an obstacle.
+    pub(crate) fn grid_from(rows: &[&str]) -> Grid {
+        let mut occupied = Vec::new();
+        for line in rows.iter().rev() {
+            occupied.extend(line.bytes().map(|b| b == b'#'));
+        }
+        Grid::from_cells(rows[0].len(), rows.len(), occupied).unwrap()
+    }
 }
 
 #[cfg(test)]

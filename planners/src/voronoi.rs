@@ -12,7 +12,7 @@
 
 use std::collections::BinaryHeap;
 
-use crate::dxform::{Entry, ROOT2};
+use crate::dxform::{Entry, EIGHT_MOVES, ROOT2};
 use crate::grid::{Cell, Grid};
 use crate::PlanError;
 
@@ -24,18 +24,6 @@ type Template = [[u8; 3]; 3];
 const TEMPLATES: [Template; 2] = [
     [[0, 0, 0], [2, 1, 2], [1, 1, 1]],
     [[2, 0, 0], [1, 1, 0], [2, 1, 2]],
-];
-
-/// Eight moves `(dcol, drow, length)`.
-const MOVES: [(i64, i64, f64); 8] = [
-    (-1, -1, ROOT2),
-    (0, -1, 1.0),
-    (1, -1, ROOT2),
-    (-1, 0, 1.0),
-    (1, 0, 1.0),
-    (-1, 1, ROOT2),
-    (0, 1, 1.0),
-    (1, 1, ROOT2),
 ];
 
 fn rotate(t: &Template) -> Template {
@@ -141,7 +129,7 @@ fn search(
             return Some(path);
         }
         let (c, r) = ((i as i64) % cols, (i as i64) / cols);
-        for (dc, dr, w) in MOVES {
+        for (dc, dr, w) in EIGHT_MOVES {
             if !g.contains(c + dc, r + dr) {
                 continue;
             }

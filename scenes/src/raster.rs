@@ -6,6 +6,7 @@
 //! surface always lands in an occupied cell, and "free" means wholly free.
 
 use pathfinding::directed::bfs::bfs_reach;
+use simx_geometry::cells::axis_cell;
 use simx_geometry::GridSize;
 
 use crate::model::Scene;
@@ -99,18 +100,6 @@ impl GridSpec {
         let r1 = end(b.max[1], self.origin[1], self.rows);
         (c0..c1, r0..r1)
     }
-}
-
-fn axis_cell(offset: f64, resolution: f64, n: usize) -> Option<usize> {
-    if !offset.is_finite() || offset < -1e-12 {
-        return None;
-    }
-    let k = (offset * resolution).ceil();
-    let k = if k < 1.0 { 1.0 } else { k };
-    if k > n as f64 {
-        return None;
-    }
-    Some(k as usize - 1)
 }
 
 /// A scene rasterised onto a grid.

@@ -4,6 +4,7 @@
 //! real explorer: sharded and local merges byte-identical, resume after a
 //! SIGTERM with nothing lost or doubled, failures recorded and retried.
 
+use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -69,6 +70,31 @@ impl Env {
     fn run(&self, args: &[&str]) -> Output {
         self.command(args).output().unwrap()
     }
+
+    /// `simx-sweep run FILE --results DIR EXTRA… --quiet`.
+    fn sweep_command(
+        &self,
+        file: impl AsRef<OsStr>,
+        results: impl AsRef<OsStr>,
+        extra: &[&str],
+    ) -> Command {
+        let mut c = self.command(&["run"]);
+        c.arg(file)
+            .arg("--results")
+            .arg(results)
+            .args(extra)
+            .arg("--quiet");
+        c
+    }
+
+    fn run_sweep(
+        &self,
+        file: impl AsRef<OsStr>,
+        results: impl AsRef<OsStr>,
+        extra: &[&str],
+    ) -> Output {
+        self.sweep_command(file, results, extra).output().unwrap()
+    }
 }
 
 fn merge(dir: &Path) -> Output {
@@ -111,29 +137,11 @@ fn sharded_and_local_merges_are_byte_identical() {
     let f = file.to_str().unwrap();
     let local = e.dir.join("local");
     let sharded = e.dir.join("sharded");
-    ok(&e.run(&[
-        "run",
-        f,
-        "--results",
-        local.to_str().unwrap(),
-        "--jobs",
-        "2",
-        "--quiet",
-    ]));
+    ok(&e.run_sweep(f, &local, &["--jobs", "2"]));
     // Shards in reverse order, with different --jobs: order must not matter.
     for (i, jobs) in [(2, "1"), (0, "3"), (1, "2")] {
         let shard = format!("{i}/3");
-        ok(&e.run(&[
-            "run",
-            f,
-            "--results",
-            sharded.to_str().unwrap(),
-            "--shard",
-            &shard,
-            "--jobs",
-            jobs,
-            "--quiet",
-        ]));
+        ok(&e.run_sweep(f, &sharded, &["--shard", &shard, "--jobs", jobs]));
     }
     assert_eq!(line_count(&sharded), 24);
     ok(&merge(&local));
@@ -168,15 +176,7 @@ fn a_terminated_shard_resumes_without_losing_or_doubling_runs() {
     let file = e.sweep("s.toml", SWEEP);
     let results = e.dir.join("r");
     let mut child = e
-        .command(&[
-            "run",
-            file.to_str().unwrap(),
-            "--results",
-            results.to_str().unwrap(),
-            "--jobs",
-            "2",
-            "--quiet",
-        ])
+        .sweep_command(&file, &results, &["--jobs", "2"])
         .env("FAKE_SLEEP", "0.2")
         .stderr(Stdio::null())
         .spawn()
@@ -209,13 +209,7 @@ fn a_terminated_shard_resumes_without_losing_or_doubling_runs() {
         "{why}"
     );
     // Start again: the rest only.
-    let err = ok(&e.run(&[
-        "run",
-        file.to_str().unwrap(),
-        "--results",
-        results.to_str().unwrap(),
-        "--quiet",
-    ]));
+    let err = ok(&e.run_sweep(&file, &results, &[]));
     assert!(
         err.contains(&format!("{done} done before, {} done now", 24 - done)),
         "{err}"
@@ -223,13 +217,7 @@ fn a_terminated_shard_resumes_without_losing_or_doubling_runs() {
     assert_eq!(line_count(&results), 24);
     ok(&merge(&results));
     // A third start has nothing to do.
-    let err = ok(&e.run(&[
-        "run",
-        file.to_str().unwrap(),
-        "--results",
-        results.to_str().unwrap(),
-        "--quiet",
-    ]));
+    let err = ok(&e.run_sweep(&file, &results, &[]));
     assert!(err.contains("24 done before, 0 done now"), "{err}");
 }
 
@@ -239,7 +227,7 @@ fn a_torn_last_line_is_cut_and_the_run_done_again() {
     let file = e.sweep("s.toml", "[axes]\nseed = [1, 2, 3]");
     let results = e.dir.join("r");
     let r = results.to_str().unwrap();
-    ok(&e.run(&["run", file.to_str().unwrap(), "--results", r, "--quiet"]));
+    ok(&e.run_sweep(&file, r, &[]));
     let path = results.join("results-0-of-1.jsonl");
     let text = std::fs::read_to_string(&path).unwrap();
     let keep = text
@@ -249,7 +237,7 @@ fn a_torn_last_line_is_cut_and_the_run_done_again() {
         .collect::<String>();
     let torn = &text.lines().nth(2).unwrap()[..30];
     std::fs::write(&path, format!("{keep}{torn}")).unwrap();
-    let err = ok(&e.run(&["run", file.to_str().unwrap(), "--results", r, "--quiet"]));
+    let err = ok(&e.run_sweep(&file, r, &[]));
     assert!(err.contains("2 done before, 1 done now"), "{err}");
     let text = std::fs::read_to_string(&path).unwrap();
     assert_eq!(text.lines().count(), 3);
@@ -268,7 +256,7 @@ fn failed_runs_are_recorded_listed_and_tried_again() {
     );
     let results = e.dir.join("r");
     let r = results.to_str().unwrap();
-    let err = ok(&e.run(&["run", file.to_str().unwrap(), "--results", r, "--quiet"]));
+    let err = ok(&e.run_sweep(&file, r, &[]));
     assert!(err.contains("2 done now, 2 failed"), "{err}");
     ok(&merge(&results));
     let failed = std::fs::read_to_string(results.join("merged/failed.txt")).unwrap();
@@ -283,7 +271,7 @@ fn failed_runs_are_recorded_listed_and_tried_again() {
         "{table}"
     );
     // Started again, the failed runs are tried again (and fail again).
-    let err = ok(&e.run(&["run", file.to_str().unwrap(), "--results", r, "--quiet"]));
+    let err = ok(&e.run_sweep(&file, r, &[]));
     assert!(err.contains("2 done before, 0 done now, 2 failed"), "{err}");
 }
 
@@ -299,31 +287,12 @@ fn unknown_flags_and_other_sweeps_are_refused_before_running() {
     let a = e.sweep("a.toml", "[axes]\nseed = [1, 2]");
     let b = e.sweep("b.toml", "[axes]\nseed = [1, 2, 3]");
     let r = e.dir.join("shared");
-    ok(&e.run(&[
-        "run",
-        a.to_str().unwrap(),
-        "--results",
-        r.to_str().unwrap(),
-        "--quiet",
-    ]));
-    let out = e.run(&[
-        "run",
-        b.to_str().unwrap(),
-        "--results",
-        r.to_str().unwrap(),
-        "--quiet",
-    ]);
+    ok(&e.run_sweep(&a, &r, &[]));
+    let out = e.run_sweep(&b, &r, &[]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("holds results of a different sweep"), "{err}");
     // Extending the sweep on purpose keeps the two runs done.
-    let err = ok(&e.run(&[
-        "run",
-        b.to_str().unwrap(),
-        "--results",
-        r.to_str().unwrap(),
-        "--replace-sweep",
-        "--quiet",
-    ]));
+    let err = ok(&e.run_sweep(&b, &r, &["--replace-sweep"]));
     assert!(err.contains("2 done before, 1 done now"), "{err}");
 }
 
@@ -334,15 +303,7 @@ fn the_shard_comes_from_the_array_task() {
     let results = e.dir.join("r");
     for task in ["1", "0"] {
         let out = e
-            .command(&[
-                "run",
-                file.to_str().unwrap(),
-                "--results",
-                results.to_str().unwrap(),
-                "--shard-count",
-                "2",
-                "--quiet",
-            ])
+            .sweep_command(&file, &results, &["--shard-count", "2"])
             .env("SLURM_ARRAY_TASK_ID", task)
             .env("SLURM_ARRAY_TASK_COUNT", "1")
             .output()
@@ -364,15 +325,7 @@ fn the_shard_comes_from_the_array_task() {
         (3, 2)
     );
     let out = e
-        .command(&[
-            "run",
-            file.to_str().unwrap(),
-            "--results",
-            results.to_str().unwrap(),
-            "--shard-count",
-            "2",
-            "--quiet",
-        ])
+        .sweep_command(&file, &results, &["--shard-count", "2"])
         .env("JOB_COMPLETION_INDEX", "2")
         .output()
         .unwrap();

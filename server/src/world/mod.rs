@@ -28,6 +28,8 @@ use std::sync::Arc;
 
 use rand_chacha::rand_core::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+pub use simx_geometry::wrap_yaw;
+use simx_geometry::Rotation;
 use simx_scenes::{Pose2, RobotModel, Scene, Shape, Vec2};
 
 use crate::error::{Error, Result};
@@ -368,22 +370,11 @@ impl World {
 
 /// Pose after moving with a constant body twist for `dt` seconds (midpoint rule).
 pub fn integrate(p: Pose2, t: BodyTwist, dt: f64) -> Pose2 {
-    let mid = p.yaw + 0.5 * t.omega * dt;
-    let (s, c) = libm::sincos(mid);
+    let v = Rotation::from_angle(p.yaw + 0.5 * t.omega * dt).apply([t.vx, t.vy]);
     Pose2 {
-        x: p.x + (t.vx * c - t.vy * s) * dt,
-        y: p.y + (t.vx * s + t.vy * c) * dt,
+        x: p.x + v[0] * dt,
+        y: p.y + v[1] * dt,
         yaw: p.yaw + t.omega * dt,
-    }
-}
-
-/// Wrap a yaw to (−π, π], radians.
-pub fn wrap_yaw(a: f64) -> f64 {
-    let w = raycast::wrap_to_pi(a);
-    if w == -std::f64::consts::PI {
-        std::f64::consts::PI
-    } else {
-        w
     }
 }
 

@@ -11,6 +11,7 @@
 
 use std::f64::consts::PI;
 
+pub use simx_geometry::wrap_to_pi;
 use simx_scenes::{Shape, Vec2};
 
 use super::grid::{Dedup, SpatialGrid};
@@ -164,12 +165,6 @@ pub fn rect_corners(center: Vec2, half: Vec2, yaw: f64) -> [Vec2; 4] {
             center[1] + s * p[0] + c * p[1],
         ]
     })
-}
-
-/// Wrap an angle to [−π, π), radians.
-#[inline]
-pub fn wrap_to_pi(a: f64) -> f64 {
-    (a + PI).rem_euclid(2.0 * PI) - PI
 }
 
 /// The ray layout of a two-sensor fastHokuyo: the TRS scene's two 120°

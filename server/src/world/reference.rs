@@ -9,6 +9,7 @@
 use parry2d_f64::math::{Isometry, Point, Vector};
 use parry2d_f64::query::{Ray, RayCast};
 use parry2d_f64::shape::Compound;
+use simx_geometry::Rotation;
 use simx_scenes::{Shape, Vec2};
 
 use super::collision::to_parry;
@@ -33,14 +34,11 @@ impl ParryCaster {
     /// `yaw` (radians); writes each beam's hit distance (metres) to `out`, or
     /// `fan.range` where nothing is hit within range.
     pub fn cast_fan(&self, fan: &BeamFan, origin: Vec2, yaw: f64, out: &mut [f64]) {
-        let (s, c) = libm::sincos(yaw);
+        let rot = Rotation::from_angle(yaw);
         let identity = Isometry::identity();
         for (i, d) in out.iter_mut().enumerate() {
-            let b = fan.direction(i);
-            let ray = Ray::new(
-                Point::new(origin[0], origin[1]),
-                Vector::new(c * b[0] - s * b[1], s * b[0] + c * b[1]),
-            );
+            let b = rot.apply(fan.direction(i));
+            let ray = Ray::new(Point::new(origin[0], origin[1]), Vector::new(b[0], b[1]));
             *d = self
                 .compound
                 .as_ref()

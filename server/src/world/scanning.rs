@@ -3,6 +3,7 @@
 
 use rand_chacha::rand_core::RngCore;
 use rand_chacha::ChaCha8Rng;
+use simx_geometry::Rotation;
 use simx_scenes::Vec2;
 
 use super::objects::HOKUYO_ORIGIN;
@@ -91,14 +92,13 @@ impl World {
     /// Beam end points of the latest scan of `robot` in the world frame (x, y), metres.
     pub fn scan_points_world(&self, robot: usize) -> Option<Vec<Vec2>> {
         let scan = self.robots[robot].scan.as_ref()?;
-        let (s, c) = libm::sincos(scan.yaw);
+        let rot = Rotation::from_angle(scan.yaw);
         Some(
             scan.ranges
                 .iter()
                 .enumerate()
                 .map(|(i, d)| {
-                    let dir = self.fan.direction(i);
-                    let w = [c * dir[0] - s * dir[1], s * dir[0] + c * dir[1]];
+                    let w = rot.apply(self.fan.direction(i));
                     [scan.origin[0] + d * w[0], scan.origin[1] + d * w[1]]
                 })
                 .collect(),
