@@ -22,15 +22,25 @@ pub enum ClientError {
     #[error("connection lost: {0}")]
     Disconnected(String),
     /// `vrchk` found a failed return code.
-    #[error("remote API function {call} failed with return code {code}: {explanation}")]
+    #[error("remote API function {call} failed with return code {code}: {explanation}{}", reason_suffix(.reason))]
     Vrchk {
-        /// Which call.
+        /// Which call: the one the program made (a TRS helper names itself).
         call: String,
         /// The return code.
         code: i32,
-        /// vrchk's explanation.
+        /// vrchk's explanation of the code.
         explanation: String,
+        /// Why, when known: the server's reason for a remote error (code
+        /// 8), the client's for a local one (see [`crate::failure`]).
+        reason: Option<String>,
     },
+}
+
+fn reason_suffix(reason: &Option<String>) -> String {
+    reason
+        .as_ref()
+        .map(|r| format!(": {r}"))
+        .unwrap_or_default()
 }
 
 /// Result with the client's error type.

@@ -16,6 +16,7 @@ use simx_protocol::{
 };
 
 use crate::error::{ClientError, Result};
+use crate::failure::{record_on_this_thread, remapi_name, CallFailure};
 use crate::outbox::Outbox;
 use crate::remote::DEFAULT_CYCLE;
 
@@ -64,6 +65,8 @@ pub(crate) struct Link {
     pub(crate) streaming: bool,
     /// Read buffer, allocated once (a fresh zeroed array per read shows in profiles).
     pub(crate) chunk: Box<[u8]>,
+    /// The latest failure a call returned, and the call's key.
+    pub(crate) last_failure: Option<(CallKey, CallFailure)>,
 }
 
 /// Bytes asked of the socket per read.
@@ -439,7 +442,36 @@ impl Link {
         }
     }
 
-    pub(crate) fn lookup(&mut self, key: &CallKey, take: bool) -> (ReturnCode, Option<Value>) {
+    /// Note a failure of `call` (on this connection and this thread) and return its code.
+    fn fail(
+        &mut self,
+        key: CallKey,
+        call: &'static str,
+        code: ReturnCode,
+        reason: String,
+    ) -> (ReturnCode, Option<Value>) {
+        tracing::debug!(call, code = code.0, %reason, "call failed");
+        let failure = CallFailure { call, code, reason };
+        record_on_this_thread(&failure);
+        self.last_failure = Some((key, failure));
+        (code, None)
+    }
+
+    /// Why the connection cannot be used (for a local error's reason).
+    fn unusable_reason(&self) -> String {
+        match &self.lost {
+            Some(why) if self.finished => format!("the connection was closed ({why})"),
+            Some(why) => format!("connection lost: {why}"),
+            None => "not connected".into(),
+        }
+    }
+
+    pub(crate) fn lookup(
+        &mut self,
+        key: &CallKey,
+        take: bool,
+        call: &'static str,
+    ) -> (ReturnCode, Option<Value>) {
         let entry = if take {
             self.inbox.remove(key)
         } else {
@@ -452,25 +484,34 @@ impl Link {
                 match e.result {
                     CallResult::Ok(v) => (ReturnCode::OK, Some(v)),
                     CallResult::Err(msg) => {
-                        tracing::debug!(error = %msg, "remote error");
-                        (ReturnCode::REMOTE_ERROR, None)
+                        self.fail(key.clone(), call, ReturnCode::REMOTE_ERROR, msg)
                     }
                 }
             }
         }
     }
 
+    /// The remote error for `call` in the inbox, or else the one a
+    /// blocking call took out of it, if it was the latest failure.
     pub(crate) fn remote_error_text(&self, call: &Call) -> Option<String> {
-        match self.inbox.get(&call.key()) {
+        let key = call.key();
+        match self.inbox.get(&key) {
             Some(Entry {
                 result: CallResult::Err(msg),
                 ..
             }) => Some(msg.clone()),
-            _ => None,
+            Some(_) => None,
+            None => self
+                .last_failure
+                .as_ref()
+                .filter(|(k, f)| *k == key && f.code == ReturnCode::REMOTE_ERROR)
+                .map(|(_, f)| f.reason.clone()),
         }
     }
 
     pub(crate) fn call(&mut self, call: Call, mode: OpMode) -> (ReturnCode, Option<Value>) {
+        let name = remapi_name(&call);
+        let key = call.key();
         if self.stream.is_none() && !matches!(mode, OpMode::Buffer | OpMode::Remove) {
             // Closed by `finish`: not connected. Lost (whoever noticed it
             // first, this call or the communication thread): a local error.
@@ -479,14 +520,15 @@ impl Link {
             } else {
                 ReturnCode::LOCAL_ERROR
             };
-            return (code, None);
+            let reason = self.unusable_reason();
+            return self.fail(key, name, code, reason);
         }
-        let key = call.key();
         if matches!(mode, OpMode::Buffer | OpMode::Remove) && self.pump().is_err() {
-            return (ReturnCode::LOCAL_ERROR, None);
+            let reason = self.unusable_reason();
+            return self.fail(key, name, ReturnCode::LOCAL_ERROR, reason);
         }
         let wire = match mode {
-            OpMode::Buffer => return self.lookup(&key, false),
+            OpMode::Buffer => return self.lookup(&key, false, name),
             OpMode::Remove => {
                 return match self.inbox.remove(&key) {
                     Some(_) => (ReturnCode::OK, None),
@@ -497,29 +539,47 @@ impl Link {
             OpMode::Streaming => WireMode::Stream,
             OpMode::Discontinue => WireMode::Discontinue,
         };
-        let command = Command { call, mode: wire };
+        self.send_call(Command { call, mode: wire }, mode, key, name)
+    }
+
+    /// Queue `command` (made in `mode`) and send it as the mode says.
+    fn send_call(
+        &mut self,
+        command: Command,
+        mode: OpMode,
+        key: CallKey,
+        name: &'static str,
+    ) -> (ReturnCode, Option<Value>) {
         let bytes = command.encoded_len_bound();
         if bytes > MAX_BATCH_BYTES {
             // It could never be sent: refuse it here rather than lose the connection over it.
-            tracing::warn!(bytes, "a call larger than a frame is refused");
-            return (ReturnCode::LOCAL_ERROR, None);
+            let reason = format!(
+                "the call takes {bytes} bytes, more than a frame holds ({MAX_BATCH_BYTES})"
+            );
+            return self.fail(key, name, ReturnCode::LOCAL_ERROR, reason);
         }
         self.outbox.push(command);
         if mode == OpMode::OneshotWait {
             return match self.flush(true) {
-                Ok(true) => self.lookup(&key, true),
-                Ok(false) => (ReturnCode::TIMEOUT.with(ReturnCode::NOVALUE), None),
-                Err(_) => (ReturnCode::LOCAL_ERROR, None),
+                Ok(true) => self.lookup(&key, true, name),
+                Ok(false) => {
+                    let reason = format!("no reply within the time-out ({:?})", self.timeout);
+                    let code = ReturnCode::TIMEOUT.with(ReturnCode::NOVALUE);
+                    self.fail(key, name, code, reason)
+                }
+                Err(e) => self.fail(key, name, ReturnCode::LOCAL_ERROR, e.to_string()),
             };
         }
-        if !self.paused && self.flush(false).is_err() {
-            return (ReturnCode::LOCAL_ERROR, None);
+        if !self.paused {
+            if let Err(e) = self.flush(false) {
+                return self.fail(key, name, ReturnCode::LOCAL_ERROR, e.to_string());
+            }
         }
         if mode == OpMode::Discontinue {
             self.inbox.remove(&key);
             return (ReturnCode::OK, None);
         }
-        self.lookup(&key, false)
+        self.lookup(&key, false, name)
     }
 
     pub(crate) fn pause_communication(&mut self, pause: bool) -> ReturnCode {

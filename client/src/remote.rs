@@ -6,8 +6,12 @@
 //! send the value again after every step, `buffer` reads the latest value
 //! with no traffic, `discontinue` stops a stream and `remove` drops a value.
 //! Replies are read whenever the client waits for one, and every reply
-//! carries fresh stream values, so after `synchronous_trigger` and one
-//! blocking call (`get_ping_time`) every buffer read is post-step.
+//! carries the stream values of the latest step. The server answers
+//! `synchronous_trigger` only once its step has run, with that step's
+//! stream values, so buffer reads are post-step as soon as the trigger
+//! returns. (In V-REP the trigger returns before its step, hence the TRS
+//! habit of a `simxGetPingTime` after it; here that ping costs a round
+//! trip and changes nothing, so ported code may keep it.)
 //!
 //! Sending follows V-REP's communication thread, which sends the whole
 //! outbox once per cycle (5 ms by default): calls that do not wait are
@@ -21,6 +25,11 @@
 //! V-REP, a communication thread does the same once per cycle while the
 //! program does not call at all (sleeps, or computes), so a queued command
 //! goes out within a cycle and streams keep arriving.
+//!
+//! A call that fails returns V-REP's code, and the reason is kept:
+//! [`Simx::last_failure`] (any call, blocking or not), [`Simx::remote_error_text`]
+//! (one call's remote error), and [`trs::vrchk`](crate::trs::vrchk), which
+//! puts the reason in its error.
 
 use std::collections::BTreeMap;
 use std::net::{SocketAddr, TcpStream, ToSocketAddrs};
@@ -28,11 +37,14 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
 use simx_protocol::{
-    Call, ClientFrame, HokuyoScan, OpMode, ReplyHeader, ReturnCode, ServerFrame, SignalKind,
-    SignalValue, Value, PROTOCOL_NAME, PROTOCOL_VERSION,
+    Call, ClientFrame, OpMode, ReplyHeader, ReturnCode, ServerFrame, Value, PROTOCOL_NAME,
+    PROTOCOL_VERSION,
 };
 
 use crate::error::{ClientError, Result};
+#[cfg(doc)]
+use crate::failure::remapi_name;
+use crate::failure::CallFailure;
 use crate::link::{CommThread, Link, READ_CHUNK, WRITE_WAIT};
 use crate::outbox::Outbox;
 
@@ -57,11 +69,30 @@ pub const DEFAULT_CYCLE: Duration = Duration::from_millis(5);
 pub const DEFAULT_SPIN: Duration = Duration::from_micros(100);
 
 impl Simx {
-    /// `simxStart`: connect to `addr` and shake hands.
+    /// `simxStart(address, port, waitUntilConnected, doNotReconnectOnceDisconnected,
+    /// timeOutInMs, commThreadCycleInMs)`: connect to `addr` and shake hands.
     ///
-    /// With `wait_until_connected`, connection attempts are retried every
-    /// 100 ms until `timeout` has passed. `timeout` is also the time-out of
-    /// every blocking call.
+    /// `addr` is `"ip:port"` or `"host:port"` in one string, such as
+    /// `"127.0.0.1:19998"`: the native port of `simx-server` (`--port`,
+    /// default 19998), not V-REP's 19997, which the server keeps for
+    /// unmodified legacy clients. With `wait_until_connected`, attempts are
+    /// retried every 100 ms until `timeout` has passed; `timeout` is also
+    /// the time-out of every blocking call (V-REP's `timeOutInMs`, as a
+    /// [`Duration`]). `client_name` is shown in the server's log. The
+    /// connection never reconnects once lost (V-REP's
+    /// `doNotReconnectOnceDisconnected = true`); the communication cycle
+    /// is 5 ms, [`Simx::set_cycle`] changes it. Unlike `simxStart`, which
+    /// returns −1, a failure says why: no server, or a refused handshake.
+    ///
+    /// ```no_run
+    /// use std::time::Duration;
+    /// use simx_client::Simx;
+    ///
+    /// let mut simx = Simx::start("127.0.0.1:19998", true, Duration::from_secs(5), "my-port")?;
+    /// println!("connected to scene {}, step {} s", simx.scene_name(), simx.time_step());
+    /// simx.finish();
+    /// # Ok::<(), simx_client::ClientError>(())
+    /// ```
     pub fn start(
         addr: &str,
         wait_until_connected: bool,
@@ -126,6 +157,7 @@ impl Simx {
             cycle: DEFAULT_CYCLE,
             streaming: false,
             chunk: vec![0; READ_CHUNK].into_boxed_slice(),
+            last_failure: None,
         };
         link.send_frame(&ClientFrame::Hello {
             protocol: PROTOCOL_NAME.into(),
@@ -161,7 +193,8 @@ impl Simx {
         }
     }
 
-    /// Poll the socket for up to `spin` before sleeping in a blocking call.
+    /// Poll the socket for up to `spin` before sleeping in a blocking call
+    /// (no remApi counterpart: V-REP's client always sleeps).
     ///
     /// Waking a sleeping thread costs tens of microseconds on many machines,
     /// as much as a whole lockstep step; a client gets its replies sooner by
@@ -181,27 +214,30 @@ impl Simx {
             .unwrap_or_else(|poisoned| poisoned.into_inner())
     }
 
-    /// The server's id for this connection.
+    /// The server's id for this connection (remApi's `simxStart` returns a
+    /// client id too, but ids here are the server's, shown in its log).
     pub fn client_id(&self) -> u32 {
         self.client_id
     }
 
-    /// The scene the server runs.
+    /// The scene the server runs (no remApi counterpart; sent in the handshake).
     pub fn scene_name(&self) -> &str {
         &self.scene
     }
 
-    /// The server's simulation time step, seconds.
+    /// The server's simulation time step, seconds (V-REP's
+    /// `simxGetFloatingParameter(sim_floatparam_simulation_time_step)`).
     pub fn time_step(&self) -> f64 {
         self.time_step
     }
 
-    /// The server address.
+    /// The server address `simxStart` connected to.
     pub fn addr(&self) -> SocketAddr {
         self.addr
     }
 
-    /// `simxGetConnectionId`: 1 while connected, −1 once the connection is lost.
+    /// `simxGetConnectionId`: 1 while connected, −1 once the connection is
+    /// lost, so a TRS loop's `if simxGetConnectionId(id) == -1` ports as is.
     pub fn get_connection_id(&self) -> i32 {
         if self.link().connected() {
             1
@@ -210,13 +246,15 @@ impl Simx {
         }
     }
 
-    /// Why the connection was lost, if it was.
+    /// Why the connection was lost, if it was (no remApi counterpart: V-REP
+    /// only says −1 from `simxGetConnectionId`).
     pub fn lost_reason(&self) -> Option<String> {
         self.link().lost.clone()
     }
 
-    /// The communication cycle: how long non-waiting calls may be held to go
-    /// out together (see the module docs). Zero sends every call at once.
+    /// `simxStart`'s `commThreadCycleInMs`: how long non-waiting calls may
+    /// be held to go out together (see the module docs). Zero sends every
+    /// call at once.
     pub fn set_cycle(&mut self, cycle: Duration) {
         self.link().cycle = cycle;
     }
@@ -229,12 +267,48 @@ impl Simx {
         self.link().finish();
     }
 
-    /// The text of the latest remote error for `call`, if the inbox holds one.
+    /// The server's reason for the latest remote error (code 8) of `call`:
+    /// the one in the inbox (a non-blocking call's), else the one a
+    /// blocking call of the same kind, object and name returned last.
+    /// simx's own addition: V-REP keeps no text.
+    ///
+    /// ```no_run
+    /// # let mut simx = simx_client::Simx::start("127.0.0.1:19998", true, std::time::Duration::from_secs(5), "doc")?;
+    /// use simx_client::{Call, OpMode, ReturnCode};
+    ///
+    /// let (rc, _) = simx.get_object_handle("youbot_center", OpMode::OneshotWait);
+    /// assert_eq!(rc, ReturnCode::REMOTE_ERROR);
+    /// let call = Call::GetObjectHandle { name: "youbot_center".into() };
+    /// // Some("no object named \"youbot_center\"") (the name is youBot_center)
+    /// println!("{:?}", simx.remote_error_text(&call));
+    /// # Ok::<(), simx_client::ClientError>(())
+    /// ```
     pub fn remote_error_text(&self, call: &Call) -> Option<String> {
         self.link().remote_error_text(call)
     }
 
-    /// Run any call with a V-REP operation mode; the typed methods below wrap this.
+    /// The latest failure any call on this connection returned, blocking or
+    /// not: the remApi name of the call, its code, and the server's reason
+    /// (code 8) or the client's (lost connection, time-out). simx's own
+    /// addition: V-REP keeps no text.
+    ///
+    /// ```no_run
+    /// # let mut simx = simx_client::Simx::start("127.0.0.1:19998", true, std::time::Duration::from_secs(5), "doc")?;
+    /// use simx_client::OpMode;
+    ///
+    /// if !simx.synchronous_trigger().is_ok() {
+    ///     // "simxSynchronousTrigger returned 8: synchronous mode is not enabled
+    ///     // for this client: call synchronous(true) first"
+    ///     eprintln!("{}", simx.last_failure().unwrap());
+    /// }
+    /// # Ok::<(), simx_client::ClientError>(())
+    /// ```
+    pub fn last_failure(&self) -> Option<CallFailure> {
+        self.link().last_failure.as_ref().map(|(_, f)| f.clone())
+    }
+
+    /// Run any call with a V-REP operation mode; the typed methods wrap
+    /// this (the remApi function of each [`Call`] is [`remapi_name`]).
     pub fn call(&mut self, call: Call, mode: OpMode) -> (ReturnCode, Option<Value>) {
         self.link().call(call, mode)
     }
@@ -258,272 +332,6 @@ impl Simx {
     }
 }
 
-impl Simx {
-    /// `simxGetObjectHandle`.
-    pub fn get_object_handle(&mut self, name: &str, mode: OpMode) -> (ReturnCode, i32) {
-        match self.call(Call::GetObjectHandle { name: name.into() }, mode) {
-            (rc, Some(Value::Handle(h))) => (rc, h),
-            (rc, _) => (wrong_kind(rc, mode), 0),
-        }
-    }
-
-    fn vec3(&mut self, call: Call, mode: OpMode) -> (ReturnCode, [f64; 3]) {
-        match self.call(call, mode) {
-            (rc, Some(Value::Vec3(v))) => (rc, v),
-            (rc, _) => (wrong_kind(rc, mode), [0.0; 3]),
-        }
-    }
-
-    /// `simxGetObjectPosition`, metres, relative to `relative_to` (−1: world).
-    pub fn get_object_position(
-        &mut self,
-        object: i32,
-        relative_to: i32,
-        mode: OpMode,
-    ) -> (ReturnCode, [f64; 3]) {
-        self.vec3(
-            Call::GetObjectPosition {
-                object,
-                relative_to,
-            },
-            mode,
-        )
-    }
-
-    /// `simxGetObjectOrientation`: V-REP Euler angles α, β, γ, radians.
-    pub fn get_object_orientation(
-        &mut self,
-        object: i32,
-        relative_to: i32,
-        mode: OpMode,
-    ) -> (ReturnCode, [f64; 3]) {
-        self.vec3(
-            Call::GetObjectOrientation {
-                object,
-                relative_to,
-            },
-            mode,
-        )
-    }
-
-    /// `simxSetJointTargetVelocity`, rad/s.
-    pub fn set_joint_target_velocity(
-        &mut self,
-        joint: i32,
-        velocity: f64,
-        mode: OpMode,
-    ) -> ReturnCode {
-        self.call(Call::SetJointTargetVelocity { joint, velocity }, mode)
-            .0
-    }
-
-    /// `simxGetJointPosition`, radians.
-    pub fn get_joint_position(&mut self, joint: i32, mode: OpMode) -> (ReturnCode, f64) {
-        match self.call(Call::GetJointPosition { joint }, mode) {
-            (rc, Some(Value::Float(v))) => (rc, v),
-            (rc, _) => (wrong_kind(rc, mode), 0.0),
-        }
-    }
-
-    /// `simxReadVisionSensor`: detection state, all auxiliary values as one
-    /// flat list, and the size of each packet (MATLAB's `auxData`, `auxPacketInfo`).
-    pub fn read_vision_sensor(
-        &mut self,
-        sensor: i32,
-        mode: OpMode,
-    ) -> (ReturnCode, bool, Vec<f32>, Vec<i32>) {
-        match self.call(Call::ReadVisionSensor { sensor }, mode) {
-            (rc, Some(Value::Vision { detection, packets })) => {
-                let sizes = packets.iter().map(|p| p.len() as i32).collect();
-                (rc, detection, packets.concat(), sizes)
-            }
-            (rc, _) => (wrong_kind(rc, mode), false, Vec::new(), Vec::new()),
-        }
-    }
-
-    /// A typed scan of the Hokuyo `sensor` belongs to.
-    pub fn read_hokuyo(&mut self, sensor: i32, mode: OpMode) -> (ReturnCode, Option<HokuyoScan>) {
-        match self.call(Call::ReadHokuyo { sensor }, mode) {
-            (rc, Some(Value::Hokuyo(s))) => (rc, Some(s)),
-            (rc, _) => (wrong_kind(rc, mode), None),
-        }
-    }
-
-    /// `simxGetIntegerSignal`.
-    pub fn get_integer_signal(&mut self, name: &str, mode: OpMode) -> (ReturnCode, i32) {
-        match self.call(
-            Call::GetSignal {
-                kind: SignalKind::Integer,
-                name: name.into(),
-            },
-            mode,
-        ) {
-            (rc, Some(Value::Int(v))) => (rc, v),
-            (rc, _) => (wrong_kind(rc, mode), 0),
-        }
-    }
-
-    /// `simxSetIntegerSignal`.
-    pub fn set_integer_signal(&mut self, name: &str, value: i32, mode: OpMode) -> ReturnCode {
-        self.call(
-            Call::SetSignal {
-                name: name.into(),
-                value: SignalValue::Integer(value),
-            },
-            mode,
-        )
-        .0
-    }
-
-    /// `simxClearIntegerSignal`.
-    pub fn clear_integer_signal(&mut self, name: &str, mode: OpMode) -> ReturnCode {
-        self.call(
-            Call::ClearSignal {
-                kind: SignalKind::Integer,
-                name: name.into(),
-            },
-            mode,
-        )
-        .0
-    }
-
-    /// `simxGetFloatSignal`.
-    pub fn get_float_signal(&mut self, name: &str, mode: OpMode) -> (ReturnCode, f64) {
-        match self.call(
-            Call::GetSignal {
-                kind: SignalKind::Float,
-                name: name.into(),
-            },
-            mode,
-        ) {
-            (rc, Some(Value::Float(v))) => (rc, v),
-            (rc, _) => (wrong_kind(rc, mode), 0.0),
-        }
-    }
-
-    /// `simxSetFloatSignal`.
-    pub fn set_float_signal(&mut self, name: &str, value: f64, mode: OpMode) -> ReturnCode {
-        self.call(
-            Call::SetSignal {
-                name: name.into(),
-                value: SignalValue::Float(value),
-            },
-            mode,
-        )
-        .0
-    }
-
-    /// `simxClearFloatSignal`.
-    pub fn clear_float_signal(&mut self, name: &str, mode: OpMode) -> ReturnCode {
-        self.call(
-            Call::ClearSignal {
-                kind: SignalKind::Float,
-                name: name.into(),
-            },
-            mode,
-        )
-        .0
-    }
-
-    /// `simxGetStringSignal`.
-    pub fn get_string_signal(&mut self, name: &str, mode: OpMode) -> (ReturnCode, Vec<u8>) {
-        match self.call(
-            Call::GetSignal {
-                kind: SignalKind::String,
-                name: name.into(),
-            },
-            mode,
-        ) {
-            (rc, Some(Value::Bytes(v))) => (rc, v),
-            (rc, _) => (wrong_kind(rc, mode), Vec::new()),
-        }
-    }
-
-    /// `simxSetStringSignal`.
-    pub fn set_string_signal(&mut self, name: &str, value: &[u8], mode: OpMode) -> ReturnCode {
-        self.call(
-            Call::SetSignal {
-                name: name.into(),
-                value: SignalValue::String(value.to_vec()),
-            },
-            mode,
-        )
-        .0
-    }
-
-    /// `simxClearStringSignal`.
-    pub fn clear_string_signal(&mut self, name: &str, mode: OpMode) -> ReturnCode {
-        self.call(
-            Call::ClearSignal {
-                kind: SignalKind::String,
-                name: name.into(),
-            },
-            mode,
-        )
-        .0
-    }
-
-    /// `simxStartSimulation`.
-    pub fn start_simulation(&mut self, mode: OpMode) -> ReturnCode {
-        self.call(Call::StartSimulation, mode).0
-    }
-
-    /// `simxPauseSimulation`.
-    pub fn pause_simulation(&mut self, mode: OpMode) -> ReturnCode {
-        self.call(Call::PauseSimulation, mode).0
-    }
-
-    /// `simxStopSimulation`: the scene returns to its initial state.
-    pub fn stop_simulation(&mut self, mode: OpMode) -> ReturnCode {
-        self.call(Call::StopSimulation, mode).0
-    }
-
-    /// `simxSynchronous` (blocking).
-    pub fn synchronous(&mut self, enable: bool) -> ReturnCode {
-        self.call(Call::Synchronous { enable }, OpMode::OneshotWait)
-            .0
-    }
-
-    /// `simxSynchronousTrigger` (blocking): returns once the step it enabled has run.
-    pub fn synchronous_trigger(&mut self) -> ReturnCode {
-        self.call(Call::SynchronousTrigger, OpMode::OneshotWait).0
-    }
-
-    /// `simxGetPingTime`: one blocking round trip, and its duration in milliseconds.
-    pub fn get_ping_time(&mut self) -> (ReturnCode, f64) {
-        let t = Instant::now();
-        let rc = self.call(Call::Ping, OpMode::OneshotWait).0;
-        (rc, t.elapsed().as_secs_f64() * 1000.0)
-    }
-
-    /// The world digest after the latest step.
-    pub fn get_digest(&mut self, mode: OpMode) -> (ReturnCode, u64, u64) {
-        match self.call(Call::GetDigest, mode) {
-            (rc, Some(Value::Digest { step, digest })) => (rc, step, digest),
-            (rc, _) => (wrong_kind(rc, mode), 0, 0),
-        }
-    }
-
-    /// The robot's contact count (blocking).
-    pub fn get_collision_count(&mut self, robot: i32) -> (ReturnCode, i32) {
-        match self.call(Call::GetCollisionCount { robot }, OpMode::OneshotWait) {
-            (rc, Some(Value::Int(n))) => (rc, n),
-            (rc, _) => (wrong_kind(rc, OpMode::OneshotWait), 0),
-        }
-    }
-
-    /// Claim a robot's joints for this client (blocking).
-    pub fn claim_robot(&mut self, robot: i32) -> ReturnCode {
-        self.call(Call::ClaimRobot { robot }, OpMode::OneshotWait).0
-    }
-
-    /// Release a claim (blocking).
-    pub fn release_robot(&mut self, robot: i32) -> ReturnCode {
-        self.call(Call::ReleaseRobot { robot }, OpMode::OneshotWait)
-            .0
-    }
-}
-
 impl Drop for Simx {
     fn drop(&mut self) {
         self.finish();
@@ -534,7 +342,7 @@ impl Drop for Simx {
 /// kind than the call returns: unchanged if it already says why, or if the
 /// mode returns no value (discontinue, remove); if the server said "ok",
 /// its reply broke the protocol: V-REP's local-error bit.
-fn wrong_kind(rc: ReturnCode, mode: OpMode) -> ReturnCode {
+pub(crate) fn wrong_kind(rc: ReturnCode, mode: OpMode) -> ReturnCode {
     if rc.is_ok() && !matches!(mode, OpMode::Discontinue | OpMode::Remove) {
         ReturnCode::LOCAL_ERROR
     } else {

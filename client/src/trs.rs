@@ -3,10 +3,17 @@
 //! `vrchk` and `cleanup_vrep` (ULgRobotics/trs, `matlab/youbot_init.m`,
 //! `matlab/youbot_hokuyo_init.m`, `matlab/youbot_hokuyo.m`,
 //! `matlab/youbot_drive.m`, `matlab/vrchk.m`, `matlab/cleanup_vrep.m`).
+//!
+//! Called in the TRS order: `youbot_init`, `youbot_hokuyo_init`, then per
+//! step `youbot_drive` (keep the handles it returns), a trigger or a
+//! pause, and buffer reads of the pose and `youbot_hokuyo`. A helper that
+//! fails names itself in its error ("youbot_drive", not the
+//! `simxSetJointTargetVelocity` inside it), with the server's reason.
 
 use simx_protocol::{OpMode, ReturnCode};
 
 use crate::error::{ClientError, Result};
+use crate::failure::last_failure_on_this_thread;
 use crate::remote::Simx;
 
 /// The handles and state `youbot_init` returns (MATLAB's `h` struct).
@@ -42,7 +49,30 @@ pub struct YoubotHandles {
     pub hokuyo2_pose: ([f64; 3], [f64; 3]),
 }
 
-/// `vrchk(vrep, res, buffer)`: 0 is fine; 1 is fine only for buffer reads; anything else is an error.
+/// `vrchk(vrep, res, buffer)`: 0 is fine; 1 is fine only for buffer reads
+/// (`buffer = true`); anything else is an error (compared by equality, as
+/// in `vrchk.m`: 3 is an error even for buffer reads). `call` names the
+/// call in the error, which MATLAB's `vrchk` cannot.
+///
+/// The error also gives the reason, which MATLAB's cannot either: the
+/// server's text for a remote error (8), the client's for a local one. It
+/// is the latest failure a [`Simx`] call returned on this thread
+/// ([`crate::failure`]) if its code is `res`, so check a code before the
+/// next failing call.
+///
+/// ```no_run
+/// # let mut simx = simx_client::Simx::start("127.0.0.1:19998", true, std::time::Duration::from_secs(5), "doc")?;
+/// use simx_client::{trs::vrchk, OpMode};
+///
+/// let (rc, _) = simx.get_object_handle("youbot_center", OpMode::OneshotWait);
+/// if let Err(e) = vrchk(rc, false, "simxGetObjectHandle") {
+///     // remote API function simxGetObjectHandle failed with return code 8: the function
+///     // caused an error on the server side (simx_return_remote_error_flag): no object
+///     // named "youbot_center"
+///     eprintln!("{e}");
+/// }
+/// # Ok::<(), simx_client::ClientError>(())
+/// ```
 pub fn vrchk(res: ReturnCode, buffer: bool, call: &str) -> Result<()> {
     let explanation = match res.0 {
         0 => return Ok(()),
@@ -50,22 +80,26 @@ pub fn vrchk(res: ReturnCode, buffer: bool, call: &str) -> Result<()> {
         1 => "there is no command reply in the input buffer (simx_return_novalue_flag)",
         2 => "the function timed out (simx_return_timeout_flag)",
         4 => "the operation mode is not supported (simx_return_illegal_opmode_flag)",
-        8 => "the function caused an error on the server side, e.g. an invalid handle (simx_return_remote_error_flag)",
+        8 => "the function caused an error on the server side (simx_return_remote_error_flag)",
         16 => "the communication thread is still processing a split command (simx_return_split_progress_flag)",
         32 => "the function caused an error on the client side (simx_return_local_error_flag)",
         64 => "simxStart was not yet called (simx_return_initialize_error_flag)",
         _ => "undefined error",
     };
+    let reason = last_failure_on_this_thread()
+        .filter(|f| f.code == res)
+        .map(|f| f.reason);
     Err(ClientError::Vrchk {
         call: call.into(),
         code: res.0,
         explanation: explanation.into(),
+        reason,
     })
 }
 
 fn handle(simx: &mut Simx, name: &str) -> Result<i32> {
     let (rc, h) = simx.get_object_handle(name, OpMode::OneshotWait);
-    vrchk(rc, false, &format!("simxGetObjectHandle({name:?})"))?;
+    vrchk(rc, false, "youbot_init")?;
     Ok(h)
 }
 
@@ -102,20 +136,20 @@ pub fn youbot_init(simx: &mut Simx, suffix: &str) -> Result<YoubotHandles> {
         vrchk(
             simx.get_joint_position(j, OpMode::Streaming).0,
             true,
-            "simxGetJointPosition",
+            "youbot_init",
         )?;
     }
     vrchk(
         simx.get_object_position(h.reference, -1, OpMode::Streaming)
             .0,
         true,
-        "simxGetObjectPosition",
+        "youbot_init",
     )?;
     vrchk(
         simx.get_object_orientation(h.reference, -1, OpMode::Streaming)
             .0,
         true,
-        "simxGetObjectOrientation",
+        "youbot_init",
     )?;
     // Before handle_xy_sensor is set the sensors have no data: a remote error that buffer reads skip.
     let _ = simx.read_vision_sensor(h.hokuyo1, OpMode::Streaming);
@@ -124,22 +158,22 @@ pub fn youbot_init(simx: &mut Simx, suffix: &str) -> Result<YoubotHandles> {
         simx.get_object_position(h.ptip, h.arm_ref, OpMode::Streaming)
             .0,
         true,
-        "simxGetObjectPosition",
+        "youbot_init",
     )?;
     vrchk(
         simx.get_object_orientation(h.otip, h.r22, OpMode::Streaming)
             .0,
         true,
-        "simxGetObjectOrientation",
+        "youbot_init",
     )?;
     for j in h.arm_joints {
         vrchk(
             simx.get_joint_position(j, OpMode::Streaming).0,
             true,
-            "simxGetJointPosition",
+            "youbot_init",
         )?;
     }
-    vrchk(simx.get_ping_time().0, false, "simxGetPingTime")?;
+    vrchk(simx.get_ping_time().0, false, "youbot_init")?;
     Ok(h)
 }
 
@@ -149,13 +183,13 @@ pub fn youbot_hokuyo_init(simx: &mut Simx, mut h: YoubotHandles) -> Result<Youbo
     simx.set_integer_signal("handle_xy_sensor", 2, OpMode::Oneshot);
     simx.set_integer_signal("displaylasers", 1, OpMode::Oneshot);
     let (rc, p1) = simx.get_object_position(h.hokuyo1, h.reference, OpMode::OneshotWait);
-    vrchk(rc, false, "simxGetObjectPosition(hokuyo1)")?;
+    vrchk(rc, false, "youbot_hokuyo_init")?;
     let (rc, e1) = simx.get_object_orientation(h.hokuyo1, h.reference, OpMode::OneshotWait);
-    vrchk(rc, false, "simxGetObjectOrientation(hokuyo1)")?;
+    vrchk(rc, false, "youbot_hokuyo_init")?;
     let (rc, p2) = simx.get_object_position(h.hokuyo2, h.reference, OpMode::OneshotWait);
-    vrchk(rc, false, "simxGetObjectPosition(hokuyo2)")?;
+    vrchk(rc, false, "youbot_hokuyo_init")?;
     let (rc, e2) = simx.get_object_orientation(h.hokuyo2, h.reference, OpMode::OneshotWait);
-    vrchk(rc, false, "simxGetObjectOrientation(hokuyo2)")?;
+    vrchk(rc, false, "youbot_hokuyo_init")?;
     h.hokuyo1_pose = (p1, e1);
     h.hokuyo2_pose = (p2, e2);
     Ok(h)
@@ -241,6 +275,19 @@ pub fn youbot_hokuyo(
 /// ×10), clamp (12 for the translation vector, 4 for rotation), ramp against
 /// the previous call (±0.6, ±0.2), and send the four wheel targets in one
 /// paused batch. Returns the updated handles, which the caller must keep.
+///
+/// Units are the TRS ones: `forw_back_vel` and `left_right_vel` in m/s of
+/// body speed (at most 0.6 m/s), `rot_vel` in rad/s (at most ≈ 0.52).
+/// Negative `forw_back_vel` drives towards the Hokuyo (local −y, the TRS
+/// "forward"), positive `left_right_vel` towards local +x, positive
+/// `rot_vel` turns counter-clockwise.
+///
+/// `youbot_drive.m` `vrchk`s its oneshot sets without the buffer flag and
+/// so relies on `youbot_init`'s zero-velocity oneshots having left a reply
+/// in the inbox; here "no reply yet" (1) is accepted, so that the first
+/// call also works with handles from elsewhere. A bad joint's remote
+/// error reaches the next call, as any oneshot error does, named
+/// `youbot_drive`, with the server's reason.
 pub fn youbot_drive(
     simx: &mut Simx,
     mut h: YoubotHandles,
@@ -258,13 +305,9 @@ pub fn youbot_drive(
     for k in 0..4 {
         codes[k] = simx.set_joint_target_velocity(h.wheel_joints[k], targets[k], OpMode::Oneshot);
     }
-    vrchk(
-        simx.pause_communication(false),
-        false,
-        "simxPauseCommunication",
-    )?;
+    vrchk(simx.pause_communication(false), false, "youbot_drive")?;
     for c in codes {
-        vrchk(c, false, "simxSetJointTargetVelocity")?;
+        vrchk(c, true, "youbot_drive")?;
     }
     Ok(h)
 }
@@ -293,8 +336,8 @@ pub fn drive_ramp(
     )
 }
 
-/// `cleanup_vrep`: stop the simulation (blocking) and close the connection.
-pub fn cleanup(simx: &mut Simx) {
+/// `cleanup_vrep(vrep, id)`: stop the simulation (blocking) and close the connection.
+pub fn cleanup_vrep(simx: &mut Simx) {
     tracing::info!("closing connection");
     let _ = simx.stop_simulation(OpMode::OneshotWait);
     simx.finish();

@@ -59,6 +59,10 @@ struct Args {
     /// replays up to the cut).
     #[arg(long, value_name = "FILE")]
     replay: Option<PathBuf>,
+    /// Print every object of the scene a client can ask for (handle, name,
+    /// what it is), then exit.
+    #[arg(long)]
+    list_objects: bool,
 }
 
 const ABOUT: &str = "\
@@ -172,6 +176,10 @@ fn run(args: Args) -> anyhow::Result<()> {
         return replay_record(file);
     }
     let scene = Arc::new(simx_scenes::load(&args.scene)?);
+    if args.list_objects {
+        print!("{}", simx_server::world::objects::object_listing(&scene));
+        return Ok(());
+    }
     let mut config = ServerConfig::new(scene.clone());
     config.sim.pacing = match args.mode {
         Mode::Realtime => Pacing::RealTime,

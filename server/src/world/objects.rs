@@ -139,3 +139,57 @@ pub fn object_table(scene: &Scene) -> Vec<Object> {
     }
     out
 }
+
+/// What `simx-server --list-objects` prints: one line per object a client
+/// can ask `simxGetObjectHandle` for, `handle<TAB>name<TAB>what it is`, in
+/// handle order. Handles are the same on every listener.
+pub fn object_listing(scene: &Scene) -> String {
+    let mut out = String::from("handle\tname\twhat\n");
+    for (handle, object) in object_table(scene).iter().enumerate() {
+        let what = match object.kind {
+            ObjectKind::RobotPart { robot, role, .. } => {
+                let robot = &scene.robots[robot].name;
+                match role {
+                    PartRole::Frame => format!("frame of {robot}"),
+                    PartRole::Wheel(_) => format!("wheel joint of {robot}"),
+                    PartRole::Arm(_) => format!("arm joint of {robot}"),
+                    PartRole::HokuyoJoint(_) => format!("Hokuyo joint of {robot}"),
+                    PartRole::Hokuyo(_) => format!("Hokuyo vision sensor of {robot}"),
+                }
+            }
+            ObjectKind::Obstacle { .. } => "obstacle".to_string(),
+            ObjectKind::Dummy => "scene dummy".to_string(),
+        };
+        out.push_str(&format!("{handle}\t{}\t{what}\n", object.name));
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_listing_gives_every_object_with_its_handle() {
+        let scene = simx_scenes::builtin("multi_robot").unwrap();
+        let listing = object_listing(&scene);
+        let table = object_table(&scene);
+        let lines: Vec<&str> = listing.lines().skip(1).collect();
+        assert_eq!(lines.len(), table.len());
+        for (handle, (line, object)) in lines.iter().zip(&table).enumerate() {
+            let fields: Vec<&str> = line.split('\t').collect();
+            assert_eq!(fields[0], handle.to_string());
+            assert_eq!(fields[1], object.name);
+        }
+        let second = &scene.robots[1];
+        let sensor = format!("fastHokuyo_sensor2{}", second.name_suffix());
+        assert!(
+            listing.contains(&format!(
+                "\t{sensor}\tHokuyo vision sensor of {}\n",
+                second.name
+            )),
+            "{listing}"
+        );
+        assert!(listing.contains("\tLandmarks\tscene dummy\n"));
+    }
+}

@@ -74,10 +74,11 @@ impl World {
     /// `coordinatesFromWorkImg`: x along the sensor's +x, z along its view
     /// axis, y = 0 in the scan plane). A miss lies on the range circle.
     pub fn sensor_points(&self, robot: usize, sensor: usize) -> Result<Vec<[f64; 4]>> {
-        let scan = self.robots[robot]
-            .scan
-            .as_ref()
-            .ok_or_else(|| Error::NoSensorData(self.scene.robots[robot].name.clone()))?;
+        let scan = self.robots[robot].scan.as_ref().ok_or_else(|| {
+            // Named as the client knows it: the sensor, not its robot.
+            let suffix = self.scene.robots[robot].name_suffix();
+            Error::NoSensorData(format!("fastHokuyo_sensor{}{suffix}", sensor + 1))
+        })?;
         let m = self.fan.per_sensor();
         Ok((sensor * m..(sensor + 1) * m)
             .map(|i| {

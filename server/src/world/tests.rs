@@ -188,3 +188,15 @@ fn robots_see_each_other_and_do_not_pass_through() {
     assert!(a.y - 0.285 >= b.y + 0.285 - 1e-9, "{a:?} {b:?}");
     assert_eq!(w.robots()[0].collisions, 1);
 }
+
+#[test]
+fn a_sensor_without_data_is_named_in_the_error_not_its_robot() {
+    let w = World::new(scene("multi_robot"), 1);
+    let second = w.scene().robots[1].name_suffix().to_string();
+    let text = w.sensor_points(1, 1).unwrap_err().to_string();
+    assert!(
+        text.contains(&format!("\"fastHokuyo_sensor2{second}\"")),
+        "{text}"
+    );
+    assert!(text.contains("handle_xy_sensor"), "{text}");
+}

@@ -23,10 +23,9 @@ impl Sim {
     pub(super) fn read_hokuyo(&self, sensor: i32) -> Result<Value> {
         let w = &self.world;
         let robot = self.robot_for(sensor)?;
-        let scan = w.robots()[robot]
-            .scan
-            .as_ref()
-            .ok_or_else(|| Error::NoSensorData(w.scene().robots[robot].name.clone()))?;
+        let scan = w.robots()[robot].scan.as_ref().ok_or_else(|| {
+            Error::NoSensorData(w.object(sensor).map(|o| o.name.clone()).unwrap_or_default())
+        })?;
         Ok(Value::Hokuyo(HokuyoScan {
             step: scan.step,
             origin: scan.origin,
