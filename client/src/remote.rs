@@ -307,8 +307,9 @@ impl Simx {
         self.link().last_failure.as_ref().map(|(_, f)| f.clone())
     }
 
-    /// Run any call with a V-REP operation mode; the typed methods wrap
-    /// this (the remApi function of each [`Call`] is [`remapi_name`]).
+    /// Run any call with a V-REP operation mode: what every remApi-style
+    /// method wraps (the remApi function of each [`Call`] is
+    /// [`remapi_name`]); for calls without a typed method.
     pub fn call(&mut self, call: Call, mode: OpMode) -> (ReturnCode, Option<Value>) {
         self.link().call(call, mode)
     }
@@ -317,6 +318,19 @@ impl Simx {
     /// collect in one message; after resuming they go out together (at the
     /// next cycle or blocking call, see the module docs), so they take
     /// effect in the same step.
+    ///
+    /// ```no_run
+    /// # let mut simx = simx_client::Simx::start("127.0.0.1:19998", true, std::time::Duration::from_secs(5), "doc")?;
+    /// # let wheels = [3, 4, 5, 6];
+    /// use simx_client::OpMode;
+    ///
+    /// simx.pause_communication(true);
+    /// for w in wheels {
+    ///     simx.set_joint_target_velocity(w, 2.0, OpMode::Oneshot);
+    /// }
+    /// simx.pause_communication(false);
+    /// # Ok::<(), simx_client::ClientError>(())
+    /// ```
     pub fn pause_communication(&mut self, pause: bool) -> ReturnCode {
         self.link().pause_communication(pause)
     }
