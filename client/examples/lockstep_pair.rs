@@ -79,11 +79,16 @@ fn client(
     claimed: &Barrier,
 ) -> simx_client::Result<(Trace, Vec<String>)> {
     let mut lines = Vec::new();
-    let name = format!("lockstep{suffix}");
-    let mut simx = Simx::start(addr, true, Duration::from_secs(5), &name)?;
-    let mut h = youbot_init(&mut simx, suffix)?;
-    vrchk(simx.claim_robot(h.reference), false, "simxClaimRobot")?;
+    let setup = (|| {
+        let name = format!("lockstep{suffix}");
+        let mut simx = Simx::start(addr, true, Duration::from_secs(5), &name)?;
+        let h = youbot_init(&mut simx, suffix)?;
+        vrchk(simx.claim_robot(h.reference), false, "simxClaimRobot")?;
+        Ok::<_, simx_client::ClientError>((simx, h))
+    })();
+    // Wait for the teammate's claim even after a failure, so that it does not wait forever.
     claimed.wait();
+    let (mut simx, mut h) = setup?;
     let (rc, wheel) =
         simx.get_object_handle(&format!("rollingJoint_fl{other}"), OpMode::OneshotWait);
     vrchk(rc, false, "simxGetObjectHandle")?;
