@@ -36,6 +36,8 @@ pub enum Bench {
     /// each), R times per kind, while another client pings: how long each
     /// takes, and how long the pinger waits at worst.
     Requests(RequestsArgs),
+    /// One ZMQ remote API client in stepping mode: per step `sim.step`, the pose, a Hokuyo read.
+    Zmq(crate::zmq::ZmqArgs),
 }
 
 /// `--scene`.

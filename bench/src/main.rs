@@ -9,6 +9,7 @@ mod lockstep;
 mod requests;
 mod signals;
 mod world;
+mod zmq;
 
 use std::sync::Arc;
 
@@ -38,6 +39,7 @@ fn run(bench: Bench) -> anyhow::Result<()> {
         Bench::Replay(a) => lockstep::replay_bench(&a)?,
         Bench::Signals(a) => signals::signals_bench(&a)?,
         Bench::Requests(a) => requests::requests_bench(&a)?,
+        Bench::Zmq(a) => zmq::zmq_bench(&a)?,
     };
     println!("{report}");
     Ok(())

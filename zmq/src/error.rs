@@ -74,6 +74,9 @@ pub enum Error {
     /// The stream ended in the middle of a greeting, command or message.
     #[error("connection closed in the middle of a {0}")]
     Truncated(&'static str),
+    /// The server answered a call with `{"err": …}` (a client's view, see [`crate::client`]).
+    #[error("the server answered: {0}")]
+    Remote(String),
     /// An I/O failure.
     #[error(transparent)]
     Io(#[from] std::io::Error),

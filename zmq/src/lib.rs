@@ -25,8 +25,12 @@
 //! (register or remove one native client per session), calls
 //! [`hub::Hub::evict_idle`] now and then, and [`hub::Hub::disconnect`]
 //! when a connection ends.
+//!
+//! [`client`] is the other end, a minimal blocking REQ client for benches
+//! and tests.
 
 pub mod cbor;
+pub mod client;
 pub mod consts;
 mod dispatch;
 pub mod error;

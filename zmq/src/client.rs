@@ -1,0 +1,148 @@
+//! A minimal blocking REQ client of the remote API, for benches and tests.
+//!
+//! It frames its requests as the Python client 2.0.4 does
+//! (`coppeliasim_zmqremoteapi_client/__init__.py`, `RemoteAPIClient._send`):
+//! one ZMTP message `["", body]` from a REQ socket with the NULL mechanism,
+//! the body the CBOR map `{func, args, argsL, uuid}` in that order, with
+//! `ver: 2`, `lang: "python"` and `timeout: 600` added to the first request
+//! only. Replies are read as that client reads them (`RemoteAPIClient.call`):
+//! `ret` is the list of return values, `err` an error.
+
+use std::io::{Read, Write};
+use std::net::{TcpStream, ToSocketAddrs};
+use std::time::Duration;
+
+use crate::cbor::{decode, encode, CborLimits, Value};
+use crate::error::{Error, Result};
+use crate::zmtp::{Codec, Event, Role, ZmtpLimits};
+
+/// One connection from one client identity (`uuid`), strictly alternating
+/// requests and replies as a REQ socket does.
+#[derive(Debug)]
+pub struct ReqClient {
+    stream: TcpStream,
+    codec: Codec,
+    input: Vec<u8>,
+    read_buf: Vec<u8>,
+    uuid: String,
+    sent: u64,
+    limits: CborLimits,
+}
+
+impl ReqClient {
+    /// Connect to `addr`, complete the ZMTP handshake with a REP or ROUTER
+    /// peer, and be the client `uuid` (the Python client's is
+    /// `str(uuid.uuid4())`). Reads time out after `timeout`.
+    pub fn connect(
+        addr: impl ToSocketAddrs,
+        uuid: impl Into<String>,
+        timeout: Duration,
+    ) -> Result<ReqClient> {
+        let stream = TcpStream::connect(addr)?;
+        stream.set_nodelay(true)?;
+        stream.set_read_timeout(Some(timeout))?;
+        let mut client = ReqClient {
+            stream,
+            codec: Codec::new(Role::Req, ZmtpLimits::default()),
+            input: Vec::new(),
+            read_buf: vec![0; 64 << 10],
+            uuid: uuid.into(),
+            sent: 0,
+            limits: CborLimits::default(),
+        };
+        match client.next_event()? {
+            Event::Ready(_) => Ok(client),
+            Event::Message(_) => Err(Error::Protocol("a message before READY".into())),
+        }
+    }
+
+    /// Call `func` (e.g. `sim.step`) with `args`: its return values, or
+    /// [`Error::Remote`] with the server's error text.
+    pub fn call(&mut self, func: &str, args: Vec<Value>) -> Result<Vec<Value>> {
+        let body = request_body(func, args, &self.uuid, self.sent == 0);
+        let reply = self.request(&body)?;
+        let reply = decode(&reply, &self.limits)?;
+        if let Some(Value::Text(e)) = reply.get("err") {
+            return Err(Error::Remote(e.clone()));
+        }
+        match reply.get("ret") {
+            Some(Value::Array(values)) => Ok(values.clone()),
+            // CoppeliaSim's Lua server sends an empty `ret` as an empty map.
+            Some(Value::Map(m)) if m.is_empty() => Ok(Vec::new()),
+            None if matches!(&reply, Value::Map(m) if m.is_empty()) => Ok(Vec::new()),
+            _ => Err(Error::Request(format!("an unexpected reply: {reply:?}"))),
+        }
+    }
+
+    /// Send one request body as it is and return the reply's body.
+    pub fn request(&mut self, body: &[u8]) -> Result<Vec<u8>> {
+        self.codec.encode_message(&[b"", body])?;
+        self.sent += 1;
+        match self.next_event()? {
+            Event::Message(mut frames) if frames.len() == 2 && frames[0].is_empty() => {
+                Ok(frames.pop().unwrap_or_default())
+            }
+            other => Err(Error::Protocol(format!(
+                "a reply that is not [\"\", body]: {other:?}"
+            ))),
+        }
+    }
+
+    /// Write what the codec queued, then read until it has an event.
+    fn next_event(&mut self) -> Result<Event> {
+        loop {
+            if self.codec.has_output() {
+                self.stream.write_all(&self.codec.take_output())?;
+            }
+            if let Some(event) = self.codec.decode(&mut self.input)? {
+                if self.codec.has_output() {
+                    self.stream.write_all(&self.codec.take_output())?;
+                }
+                return Ok(event);
+            }
+            let n = self.stream.read(&mut self.read_buf)?;
+            if n == 0 {
+                return Err(Error::Truncated("reply"));
+            }
+            self.input.extend_from_slice(&self.read_buf[..n]);
+        }
+    }
+}
+
+/// The body of a call of `func` from client `uuid`, as the Python client
+/// 2.0.4 encodes it (cbor2 keeps the dict's order); `first` for the
+/// client's first request, which also carries `ver`, `lang` and `timeout`.
+pub fn request_body(func: &str, args: Vec<Value>, uuid: &str, first: bool) -> Vec<u8> {
+    let mut pairs = vec![
+        ("func", Value::text(func)),
+        ("argsL", Value::from(args.len() as u64)),
+        ("uuid", Value::text(uuid)),
+    ];
+    pairs.insert(1, ("args", Value::Array(args)));
+    if first {
+        pairs.push(("ver", Value::from(2)));
+        pairs.push(("lang", Value::text("python")));
+        pairs.push(("timeout", Value::from(600)));
+    }
+    encode(&Value::map(pairs))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const UUID: &str = "3f92a25e-fc57-40e1-a49a-e98ab7512afa";
+
+    fn hex(b: &[u8]) -> String {
+        b.iter().map(|x| format!("{x:02x}")).collect()
+    }
+
+    #[test]
+    fn requests_are_byte_for_byte_the_python_clients() {
+        // The client's first and third request bodies in fixtures/session-2.0.4.hexlog.
+        let first = request_body("zmqRemoteApi.require", vec![Value::text("sim")], UUID, true);
+        assert_eq!(hex(&first), "a76466756e63747a6d7152656d6f74654170692e726571756972656461726773816373696d65617267734c016475756964782433663932613235652d666335372d343065312d613439612d6539386162373531326166616376657202646c616e6766707974686f6e6774696d656f7574190258");
+        let later = request_body("sim.getObject", vec![Value::text("/youBot")], UUID, false);
+        assert_eq!(hex(&later), "a46466756e636d73696d2e6765744f626a656374646172677381672f796f75426f7465617267734c016475756964782433663932613235652d666335372d343065312d613439612d653938616237353132616661");
+    }
+}
