@@ -62,15 +62,25 @@ impl ReqClient {
         let body = request_body(func, args, &self.uuid, self.sent == 0);
         let reply = self.request(&body)?;
         let reply = decode(&reply, &self.limits)?;
-        if let Some(Value::Text(e)) = reply.get("err") {
-            return Err(Error::Remote(e.clone()));
-        }
-        match reply.get("ret") {
-            Some(Value::Array(values)) => Ok(values.clone()),
+        let Value::Map(mut pairs) = reply else {
+            return Err(Error::Request(format!(
+                "a reply that is not a map: {reply:?}"
+            )));
+        };
+        let Some(at) = pairs
+            .iter()
+            .position(|(k, _)| matches!(k.as_str(), Some("err" | "ret")))
+        else {
+            // `{}`, as CoppeliaSim answers `_*end*_`.
+            return Ok(Vec::new());
+        };
+        let (k, v) = pairs.swap_remove(at);
+        match (k.as_str(), v) {
+            (Some("err"), Value::Text(e)) => Err(Error::Remote(e)),
+            (Some("ret"), Value::Array(values)) => Ok(values),
             // CoppeliaSim's Lua server sends an empty `ret` as an empty map.
-            Some(Value::Map(m)) if m.is_empty() => Ok(Vec::new()),
-            None if matches!(&reply, Value::Map(m) if m.is_empty()) => Ok(Vec::new()),
-            _ => Err(Error::Request(format!("an unexpected reply: {reply:?}"))),
+            (Some("ret"), Value::Map(m)) if m.is_empty() => Ok(Vec::new()),
+            (_, v) => Err(Error::Request(format!("an unexpected reply: {v:?}"))),
         }
     }
 

@@ -267,6 +267,7 @@ impl Hub {
             // The client ended while it waited for a step: the step is over for it.
             Next::Again(_) => reply::ret(vec![]),
             Next::Ret(values) => reply::ret(values),
+            Next::Encoded(bytes) => bytes,
             Next::Err(msg) => reply::err(&format!("in {}: {msg}", pending.func)),
         };
         if let Some(s) = self.sessions.get_mut(pending.session) {

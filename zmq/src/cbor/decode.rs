@@ -73,6 +73,9 @@ impl Reader<'_> {
                 max: self.limits.max_items,
             });
         }
+        if let Some(x) = self.f64_here() {
+            return Ok(Value::Float(x));
+        }
         let ty = self.d.datatype().map_err(cbor_err)?;
         let d = &mut self.d;
         Ok(match ty {
@@ -105,6 +108,17 @@ impl Reader<'_> {
             Type::Break => return Err(Error::Cbor("a break outside an indefinite item".into())),
             other => return Err(Error::Cbor(format!("unsupported CBOR item ({other})"))),
         })
+    }
+
+    /// A 64-bit float at the position, consumed: the fast path for what
+    /// most of a large reply is (a fastHokuyo packet is 1,370 of them).
+    fn f64_here(&mut self) -> Option<f64> {
+        let at = self.d.position();
+        let bytes = self.d.input().get(at..at + 9)?;
+        let (&head, float) = bytes.split_first()?;
+        let float = <[u8; 8]>::try_from(float).ok().filter(|_| head == 0xfb)?;
+        self.d.set_position(at + 9);
+        Some(f64::from_be_bytes(float))
     }
 
     fn byte_chunks(&mut self) -> Result<Vec<u8>> {

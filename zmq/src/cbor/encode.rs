@@ -18,6 +18,58 @@ pub fn encode(value: &Value) -> Vec<u8> {
     out
 }
 
+/// An encoder that writes items straight into a buffer, for items too
+/// large to build as a [`Value`] first (a fastHokuyo packet is 1,370
+/// floats): the caller writes each container's head, then its items.
+/// What it writes is what [`encode`] writes for the same item.
+#[derive(Debug, Default)]
+pub struct Writer {
+    out: Vec<u8>,
+}
+
+impl Writer {
+    /// A writer with room for `bytes` bytes.
+    pub fn with_capacity(bytes: usize) -> Writer {
+        Writer {
+            out: Vec::with_capacity(bytes),
+        }
+    }
+
+    /// The head of a map of `pairs` key-value pairs, which follow.
+    pub fn map(&mut self, pairs: usize) -> &mut Writer {
+        head(&mut self.out, MAP, pairs as u64);
+        self
+    }
+
+    /// The head of an array of `items` items, which follow.
+    pub fn array(&mut self, items: usize) -> &mut Writer {
+        head(&mut self.out, ARRAY, items as u64);
+        self
+    }
+
+    /// One whole item.
+    pub fn value(&mut self, value: &Value) -> &mut Writer {
+        write(&mut self.out, value);
+        self
+    }
+
+    /// An array of floats, each as a 64-bit float.
+    pub fn floats(&mut self, xs: impl ExactSizeIterator<Item = f64>) -> &mut Writer {
+        head(&mut self.out, ARRAY, xs.len() as u64);
+        let start = self.out.len();
+        self.out.resize(start + 9 * xs.len(), 0xfb);
+        for (slot, x) in self.out[start..].chunks_exact_mut(9).zip(xs) {
+            slot[1..].copy_from_slice(&x.to_be_bytes());
+        }
+        self
+    }
+
+    /// The bytes written.
+    pub fn into_bytes(self) -> Vec<u8> {
+        self.out
+    }
+}
+
 fn write(out: &mut Vec<u8>, value: &Value) {
     match value {
         Value::Null => out.push(0xf6),

@@ -11,5 +11,5 @@ mod encode;
 mod value;
 
 pub use decode::{decode, CborLimits};
-pub use encode::encode;
+pub use encode::{encode, Writer};
 pub use value::Value;

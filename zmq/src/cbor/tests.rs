@@ -3,7 +3,7 @@
 use proptest::prelude::*;
 
 use super::*;
-use crate::cbor::{encode, Value};
+use crate::cbor::{encode, Value, Writer};
 use crate::error::Error;
 
 fn hex(s: &str) -> Vec<u8> {
@@ -244,6 +244,18 @@ fn any_value() -> impl Strategy<Value = Value> {
 }
 
 proptest! {
+    #[test]
+    fn the_writer_writes_what_encode_writes(
+        head in any_value(),
+        xs in prop::collection::vec(any::<f64>(), 0..40),
+    ) {
+        let mut w = Writer::with_capacity(16);
+        w.map(1).value(&Value::text("ret")).array(2).value(&head).floats(xs.iter().copied());
+        let floats = Value::Array(xs.iter().map(|&x| Value::Float(x)).collect());
+        let whole = Value::map([("ret", Value::Array(vec![head, floats]))]);
+        prop_assert_eq!(w.into_bytes(), encode(&whole));
+    }
+
     #[test]
     fn every_value_round_trips(v in any_value()) {
         prop_assert_eq!(decode(&encode(&v), &CborLimits::default()).unwrap(), v);

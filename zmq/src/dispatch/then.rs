@@ -6,7 +6,7 @@ use std::time::Duration;
 use simx_protocol::{CallResult, Reply, Value as Native};
 
 use super::Native as NativeStep;
-use crate::cbor::Value;
+use crate::cbor::{Value, Writer};
 use crate::consts::{SIMULATION_ADVANCING_RUNNING, SIMULATION_PAUSED, SIMULATION_STOPPED};
 use crate::quat::quaternion_from_euler;
 
@@ -102,6 +102,8 @@ pub(crate) enum Answer<'a> {
 pub(crate) enum Next {
     /// Reply with these `ret` values.
     Ret(Vec<Value>),
+    /// Reply with this reply body, already encoded (a large one).
+    Encoded(Vec<u8>),
     /// Reply with this error (without the `in sim.f:` prefix).
     Err(String),
     /// Run these native calls and continue.
@@ -199,7 +201,7 @@ fn from_results(then: Then, results: &[CallResult]) -> Next {
             Some(CallResult::Err(e)) => Next::Err(e.clone()),
             other => unexpected(&format!("{other:?}")),
         },
-        Then::Vision => Next::Ret(vision(results.first())),
+        Then::Vision => vision(results.first()),
         Then::Signal { read, missing } => signal(read, missing, results.first()),
         _ => unexpected("results"),
     }
@@ -215,21 +217,25 @@ fn order([x, y, z, w]: [f64; 4], wxyz: bool) -> [f64; 4] {
 
 /// `[detection, packet1, packet2, …]`, at least two packets; `[-1]` when
 /// the sensor gave nothing (never handled, or not a sensor), as
-/// CoppeliaSim's `sim.readVisionSensor` does.
-fn vision(result: Option<&CallResult>) -> Vec<Value> {
+/// CoppeliaSim's `sim.readVisionSensor` does. Encoded straight from the
+/// native floats: a fastHokuyo packet of 1,370 floats as a tree of
+/// [`Value`]s would cost more to build, encode and free than to send.
+fn vision(result: Option<&CallResult>) -> Next {
     let Some(CallResult::Ok(Native::Vision { detection, packets })) = result else {
-        return vec![Value::from(-1)];
+        return Next::Ret(vec![Value::from(-1)]);
     };
-    let mut out = vec![Value::from(i32::from(*detection))];
+    let floats: usize = packets.iter().map(Vec::len).sum();
+    let mut w = Writer::with_capacity(16 + 9 * floats + 9 * packets.len());
+    let items = 1 + packets.len().max(2);
+    w.map(1).value(&Value::text("ret")).array(items);
+    w.value(&Value::from(i32::from(*detection)));
     for p in packets {
-        out.push(Value::Array(
-            p.iter().map(|&x| Value::Float(f64::from(x))).collect(),
-        ));
+        w.floats(p.iter().map(|&x| f64::from(x)));
     }
-    while out.len() < 3 {
-        out.push(Value::Array(Vec::new()));
+    for _ in packets.len()..2 {
+        w.array(0);
     }
-    out
+    Next::Encoded(w.into_bytes())
 }
 
 fn signal(read: Read, missing: Missing, result: Option<&CallResult>) -> Next {
