@@ -33,22 +33,32 @@ def unavailable(why):
 class Server:
     """A running simx-server; `port` is its ZMQ port."""
 
-    def __init__(self, scene="thesis_room", extra=()):
+    def __init__(self, scene="thesis_room", extra=(), legacy=False):
         binary = server_binary()
         if not binary.exists():
             unavailable(f"no simx-server at {binary}")
         args = [str(binary), "--scene", scene, "--port", "0", "--zmq-port", "0", "--mode", "sync", *extra]
         help_text = subprocess.run([str(binary), "--help"], capture_output=True, text=True).stdout
         if "--legacy-port" in help_text:
-            args += ["--legacy-port", "off"]
+            args += ["--legacy-port", "0" if legacy else "off"]
+        elif legacy:
+            unavailable("this simx-server has no legacy listener")
         self.proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
-        self.port = None
+        self.port = None  # ZMQ
+        self.native_port = None
+        self.legacy_port = None
         found = threading.Event()
 
         def read():
             for line in self.proc.stdout:
-                if line.startswith("zmq listening on "):
-                    self.port = int(line.rsplit(":", 1)[1])
+                port = int(line.rsplit(":", 1)[1]) if ":" in line else None
+                if line.startswith("listening on "):
+                    self.native_port = port
+                elif line.startswith("legacy listening on "):
+                    self.legacy_port = port
+                elif line.startswith("zmq listening on "):
+                    self.port = port
+                if self.port and self.native_port and (self.legacy_port or not legacy):
                     found.set()
 
         threading.Thread(target=read, daemon=True).start()
