@@ -37,6 +37,8 @@ struct Samples {
     pose: Vec<f64>,
     read: Vec<f64>,
     whole: Vec<f64>,
+    /// CPU time of the whole process (client and server), if known.
+    cpu_s: Option<f64>,
 }
 
 /// `simx-bench zmq`.
@@ -48,11 +50,12 @@ pub fn zmq_bench(a: &ZmqArgs) -> anyhow::Result<serde_json::Value> {
     let mut client = ReqClient::connect(addr, uuid, Duration::from_secs(30))?;
     let (robot, sensors) = prepare(&mut client, a.sensors)?;
     let mut samples = Samples::default();
-    let t0 = Instant::now();
+    let (t0, cpu0) = (Instant::now(), process_cpu_s());
     for _ in 0..a.steps {
         one_step(&mut client, &robot, &sensors, &mut samples)?;
     }
     let elapsed = t0.elapsed().as_secs_f64();
+    samples.cpu_s = process_cpu_s().zip(cpu0).map(|(b, a)| b - a);
     let time = number(&call(&mut client, "sim.getSimulationTime", vec![])?)?;
     let dt = number(&call(&mut client, "sim.getSimulationTimeStep", vec![])?)?;
     if (time / dt - a.steps as f64).abs() > 1e-6 {
@@ -139,6 +142,17 @@ fn number(ret: &[Value]) -> anyhow::Result<f64> {
     }
 }
 
+/// User and system CPU time of this process so far, seconds (Linux's
+/// `/proc/self/stat`, fields 14 and 15, in ticks of 1/100 s); `None` elsewhere.
+fn process_cpu_s() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the command name, which is in parentheses and may hold spaces.
+    let mut rest = stat.rsplit_once(')')?.1.split_whitespace().skip(11);
+    let utime: f64 = rest.next()?.parse().ok()?;
+    let stime: f64 = rest.next()?.parse().ok()?;
+    Some((utime + stime) / 100.0)
+}
+
 /// The 99th percentile of `samples` (seconds), in microseconds.
 fn p99_us(mut samples: Vec<f64>) -> f64 {
     samples.sort_by(f64::total_cmp);
@@ -149,11 +163,14 @@ fn p99_us(mut samples: Vec<f64>) -> f64 {
 
 fn report(scene: &str, a: &ZmqArgs, elapsed: f64, s: Samples) -> serde_json::Value {
     let steps_per_s = a.steps as f64 / elapsed;
+    let cpu_us = s.cpu_s.map(|c| c / a.steps as f64 * 1e6);
     let (step, pose, read) = (median_us(s.step), median_us(s.pose), median_us(s.read));
     let (median, p99) = (median_us(s.whole.clone()), p99_us(s.whole));
     eprintln!(
-        "zmq {scene}: {} steps (step + pose + {} Hokuyo read(s)) in {elapsed:.3} s = {steps_per_s:.0} steps/s; per step median {median:.1} us, p99 {p99:.1} us; per call median: step {step:.1} us, pose {pose:.1} us, read {read:.1} us",
-        a.steps, a.sensors,
+        "zmq {scene}: {} steps (step + pose + {} Hokuyo read(s)) in {elapsed:.3} s = {steps_per_s:.0} steps/s; per step median {median:.1} us, p99 {p99:.1} us; per call median: step {step:.1} us, pose {pose:.1} us, read {read:.1} us; CPU (client + server) {} us per step",
+        a.steps,
+        a.sensors,
+        cpu_us.map_or("?".into(), |c| format!("{c:.1}")),
     );
     json!({
         "bench": "zmq",
@@ -164,5 +181,6 @@ fn report(scene: &str, a: &ZmqArgs, elapsed: f64, s: Samples) -> serde_json::Val
         "step_median_us": median,
         "step_p99_us": p99,
         "call_median_us": { "step": step, "pose": pose, "read": read },
+        "cpu_us_per_step": cpu_us,
     })
 }
