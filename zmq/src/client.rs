@@ -98,16 +98,15 @@ impl ReqClient {
         }
     }
 
-    /// Write what the codec queued, then read until it has an event.
+    /// Read until the codec has an event, writing whatever it queues
+    /// (the greeting, READY, PONGs, the request) before every wait.
     fn next_event(&mut self) -> Result<Event> {
         loop {
+            let event = self.codec.decode(&mut self.input)?;
             if self.codec.has_output() {
                 self.stream.write_all(&self.codec.take_output())?;
             }
-            if let Some(event) = self.codec.decode(&mut self.input)? {
-                if self.codec.has_output() {
-                    self.stream.write_all(&self.codec.take_output())?;
-                }
+            if let Some(event) = event {
                 return Ok(event);
             }
             let n = self.stream.read(&mut self.read_buf)?;
@@ -140,6 +139,61 @@ pub fn request_body(func: &str, args: Vec<Value>, uuid: &str, first: bool) -> Ve
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::request::{parse_request, Request};
+    use crate::zmtp::split_request;
+    use std::net::TcpListener;
+
+    /// A REP peer on the crate's own codec that answers `sim.ok` with
+    /// `{"ret": [uuid]}` and anything else with `{"err": func}`.
+    fn rep_peer(listener: TcpListener, requests: usize) {
+        let (mut s, _) = listener.accept().unwrap();
+        let mut codec = Codec::new(Role::Rep, ZmtpLimits::default());
+        let (mut input, mut buf, mut served) = (Vec::new(), [0u8; 4096], 0);
+        while served < requests {
+            let event = codec.decode(&mut input).unwrap();
+            s.write_all(&codec.take_output()).unwrap();
+            match event {
+                Some(Event::Message(frames)) => {
+                    let (envelope, body) = split_request(frames).unwrap();
+                    let Ok(Request::Call(call)) = parse_request(&body, &CborLimits::default())
+                    else {
+                        panic!("not a call");
+                    };
+                    let reply = match call.func.as_str() {
+                        "sim.ok" => crate::reply::ret(vec![Value::text(call.uuid)]),
+                        other => crate::reply::err(other),
+                    };
+                    codec
+                        .encode_message(&envelope.reply_frames(&reply))
+                        .unwrap();
+                    s.write_all(&codec.take_output()).unwrap();
+                    served += 1;
+                }
+                Some(Event::Ready(_)) => {}
+                None => {
+                    let n = s.read(&mut buf).unwrap();
+                    input.extend_from_slice(&buf[..n]);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_call_gets_its_values_and_an_error_reply_is_an_error() {
+        let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+        let addr = listener.local_addr().unwrap();
+        let peer = std::thread::spawn(move || rep_peer(listener, 3));
+        let mut c = ReqClient::connect(addr, "u-1", Duration::from_secs(10)).unwrap();
+        assert_eq!(c.call("sim.ok", vec![]).unwrap(), vec![Value::text("u-1")]);
+        let e = c.call("sim.nope", vec![Value::from(1)]).unwrap_err();
+        assert!(matches!(&e, Error::Remote(m) if m == "sim.nope"), "{e}");
+        assert_eq!(
+            c.call("sim.ok", vec![]).unwrap().len(),
+            1,
+            "the client goes on"
+        );
+        peer.join().unwrap();
+    }
 
     const UUID: &str = "3f92a25e-fc57-40e1-a49a-e98ab7512afa";
 
