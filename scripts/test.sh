@@ -19,7 +19,9 @@ cargo build --release --bin simx-server
 bash scripts/python-env.sh >/dev/null
 SIMX_REQUIRE_LEGACY=1 SIMX_SERVER="$target/release/simx-server" .venv/bin/python -m pytest pytests -q
 
-# The unmodified CoppeliaSim ZMQ remote API client (same venv) against it.
+# The unmodified CoppeliaSim ZMQ remote API client (same venv) against it;
+# test_mixed_protocols.py runs the native side as client/examples/lockstep_drive.
+cargo build --release -p simx-client --example lockstep_drive
 SIMX_REQUIRE_ZMQ=1 SIMX_SERVER="$target/release/simx-server" .venv/bin/python -m pytest pytests_zmq -q
 
 # The live view's page in headless Chromium (installed when missing), and
