@@ -35,6 +35,29 @@ def test_youbot_driven_in_stepping_mode(sim):
     sim.stopSimulation()
 
 
+def test_velocities_are_the_pose_change_over_the_step(sim):
+    robot = sim.getObject("/youBot")
+    wheel = sim.getObject("/youBot/rollingJoint_fl")
+    sim.setStepping(True)
+    sim.startSimulation()
+    assert sim.getObjectVelocity(robot) == ([0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+    drive(sim)
+    for _ in range(K):
+        sim.step()
+    before = sim.getObjectPosition(robot, -1)
+    sim.step()
+    after = sim.getObjectPosition(robot, -1)
+    dt = sim.getSimulationTimeStep()
+    linear, angular = sim.getObjectVelocity(robot)
+    assert linear == sim.getVelocity(robot)[0]
+    for k in range(3):
+        assert math.isclose(linear[k] * dt, after[k] - before[k], abs_tol=1e-12)
+    assert math.hypot(linear[0], linear[1]) > 0.05
+    assert angular == [0.0, 0.0, 0.0]
+    assert sim.getJointVelocity(wheel) == -2.0
+    sim.stopSimulation()
+
+
 def test_read_vision_sensor_on_both_hokuyo_sensors(sim):
     # The thesis's scene script fills the packets only with this signal set.
     sim.setInt32Signal("handle_xy_sensor", 2)

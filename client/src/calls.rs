@@ -113,6 +113,32 @@ impl Simx {
         }
     }
 
+    /// `[res, linearVelocity, angularVelocity] = simxGetObjectVelocity(id, object, opmode)`:
+    /// m/s and rad/s in the world frame, over the latest step (the change
+    /// of the object's pose divided by the time step, as V-REP measures it
+    /// for objects that are not dynamically enabled). Obstacles are still.
+    pub fn get_object_velocity(
+        &mut self,
+        object: i32,
+        mode: OpMode,
+    ) -> (ReturnCode, [f64; 3], [f64; 3]) {
+        match self.call(Call::GetObjectVelocity { object }, mode) {
+            (rc, Some(Value::Velocity { linear, angular })) => (rc, linear, angular),
+            (rc, _) => (wrong_kind(rc, mode), [0.0; 3], [0.0; 3]),
+        }
+    }
+
+    /// `[res, velocity] = simxGetObjectFloatParameter(id, joint,
+    /// sim_jointfloatparam_velocity, opmode)`: a joint's velocity, rad/s (a
+    /// wheel's actual speed, which follows its target within the youBot's
+    /// acceleration limit; the arm and the Hokuyo joints hold still).
+    pub fn get_joint_velocity(&mut self, joint: i32, mode: OpMode) -> (ReturnCode, f64) {
+        match self.call(Call::GetJointVelocity { joint }, mode) {
+            (rc, Some(Value::Float(v))) => (rc, v),
+            (rc, _) => (wrong_kind(rc, mode), 0.0),
+        }
+    }
+
     /// `[res, detectionState, auxData, auxPacketInfo] = simxReadVisionSensor(id, sensor, opmode)`:
     /// on `fastHokuyo_sensor1` or `_sensor2`, the detection state, every
     /// auxiliary value as one flat list (`auxData`) and the size of each

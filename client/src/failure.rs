@@ -56,6 +56,8 @@ pub fn remapi_name(call: &Call) -> &'static str {
         Call::GetObjectOrientation { .. } => "simxGetObjectOrientation",
         Call::SetJointTargetVelocity { .. } => "simxSetJointTargetVelocity",
         Call::GetJointPosition { .. } => "simxGetJointPosition",
+        Call::GetObjectVelocity { .. } => "simxGetObjectVelocity",
+        Call::GetJointVelocity { .. } => "simxGetObjectFloatParameter",
         Call::ReadVisionSensor { .. } => "simxReadVisionSensor",
         Call::ReadHokuyo { .. } => "simxReadHokuyo",
         Call::GetSignal { kind: Integer, .. } => "simxGetIntegerSignal",

@@ -81,5 +81,7 @@ pub const CALL_SCRIPT_FUNCTION: u16 = 0x3401;
 
 /// `sim_intparam_program_version`: what `simxGetPingTime` asks for.
 pub const INTPARAM_PROGRAM_VERSION: i32 = 1;
+/// `sim_jointfloatparam_velocity`: what DQ Robotics' `get_joint_velocity` asks for.
+pub const FLOATPARAM_JOINT_VELOCITY: i32 = 2012;
 /// `sim_boolparam_waiting_for_trigger`.
 pub const BOOLPARAM_WAITING_FOR_TRIGGER: i32 = 45;

@@ -9,7 +9,9 @@
 
 use simx_protocol::{Call, CallResult, SignalValue, Value};
 
-use crate::ids::{BOOLPARAM_WAITING_FOR_TRIGGER, INTPARAM_PROGRAM_VERSION};
+use crate::ids::{
+    BOOLPARAM_WAITING_FOR_TRIGGER, FLOATPARAM_JOINT_VELOCITY, INTPARAM_PROGRAM_VERSION,
+};
 use crate::request::{LegacyRequest, SignalKind, SimulationControl};
 
 /// How a request is answered.
@@ -127,6 +129,11 @@ pub(crate) fn plan(request: &LegacyRequest, program_version: i32) -> Planned {
         }
         R::GetIntegerParameter { parameter } if *parameter == INTPARAM_PROGRAM_VERSION => {
             one(Call::Ping, Shape::Const(program_version))
+        }
+        R::GetObjectFloatParameter { object, parameter }
+            if *parameter == FLOATPARAM_JOINT_VELOCITY =>
+        {
+            one(Call::GetJointVelocity { joint: *object }, Shape::Float)
         }
         _ => plan_signal(request),
     }

@@ -7,8 +7,8 @@ use crate::signal::{SignalKind, SignalValue};
 /// Protocol name sent in the handshake.
 pub const PROTOCOL_NAME: &str = "simx";
 /// Protocol version; a server refuses any other (3: one get, set and clear
-/// call for the three kinds of signal).
-pub const PROTOCOL_VERSION: u32 = 3;
+/// call for the three kinds of signal; 4: object and joint velocities).
+pub const PROTOCOL_VERSION: u32 = 4;
 
 /// Every frame a client sends.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -210,6 +210,18 @@ pub enum Call {
         /// The robot or any of its parts.
         robot: i32,
     },
+    /// `simxGetObjectVelocity`: the object's linear (m/s) and angular
+    /// (rad/s) velocity in the world frame over the latest step.
+    GetObjectVelocity {
+        /// Object.
+        object: i32,
+    },
+    /// A joint's velocity, rad/s (`simxGetObjectFloatParameter` with
+    /// `sim_jointfloatparam_velocity`, CoppeliaSim's `sim.getJointVelocity`).
+    GetJointVelocity {
+        /// Joint.
+        joint: i32,
+    },
 }
 
 /// Identifies a call for inbox and stream purposes: the call without its
@@ -258,6 +270,8 @@ impl Call {
             Call::ClaimRobot { robot } => (24, *robot, 0),
             Call::ReleaseRobot { robot } => (25, *robot, 0),
             Call::GetCollisionCount { robot } => (26, *robot, 0),
+            Call::GetObjectVelocity { object } => (27, *object, 0),
+            Call::GetJointVelocity { joint } => (28, *joint, 0),
         };
         CallKey {
             kind,
@@ -290,6 +304,8 @@ impl Call {
                 | Call::GetSignal { .. }
                 | Call::GetDigest
                 | Call::GetCollisionCount { .. }
+                | Call::GetObjectVelocity { .. }
+                | Call::GetJointVelocity { .. }
         )
     }
 }
@@ -325,6 +341,13 @@ pub enum Value {
         step: u64,
         /// 64-bit digest of the world state.
         digest: u64,
+    },
+    /// An object's velocity in the world frame.
+    Velocity {
+        /// Linear velocity (x, y, z), m/s.
+        linear: [f64; 3],
+        /// Angular velocity about x, y, z, rad/s.
+        angular: [f64; 3],
     },
 }
 

@@ -55,6 +55,8 @@ fn call() -> impl Strategy<Value = Call> {
         handle().prop_map(|robot| Call::ClaimRobot { robot }),
         handle().prop_map(|robot| Call::ReleaseRobot { robot }),
         handle().prop_map(|robot| Call::GetCollisionCount { robot }),
+        handle().prop_map(|object| Call::GetObjectVelocity { object }),
+        handle().prop_map(|joint| Call::GetJointVelocity { joint }),
         prop_oneof![
             Just(Call::StartSimulation),
             Just(Call::PauseSimulation),

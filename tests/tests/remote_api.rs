@@ -203,11 +203,29 @@ fn trs_helpers_drive_and_scan_in_lockstep() {
     assert_eq!(rc, ReturnCode::OK);
     assert_eq!(sizes, vec![15, 1370]);
     assert_eq!(aux[15], 342.0);
+    // The velocity is the latest step's pose change over its 50 ms.
+    let (_, before) = c.get_object_position(h.reference, -1, OpMode::OneshotWait);
+    assert_eq!(c.synchronous_trigger(), ReturnCode::OK);
+    let (_, after) = c.get_object_position(h.reference, -1, OpMode::OneshotWait);
+    let (rc, linear, angular) = c.get_object_velocity(h.reference, OpMode::OneshotWait);
+    assert_eq!(rc, ReturnCode::OK);
+    for k in 0..3 {
+        assert!(
+            (linear[k] * 0.05 - (after[k] - before[k])).abs() < 1e-12,
+            "{linear:?}"
+        );
+    }
+    assert!(
+        linear[1] < -0.1 && angular == [0.0; 3],
+        "{linear:?} {angular:?}"
+    );
+    let (rc, w) = c.get_joint_velocity(h.wheel_joints[0], OpMode::OneshotWait);
+    assert!(rc == ReturnCode::OK && w > 0.0, "{rc:?} {w}");
     let (rc, scan) = c.read_hokuyo(h.hokuyo1, OpMode::OneshotWait);
     assert_eq!(rc, ReturnCode::OK);
     assert_eq!(scan.unwrap().ranges.len(), 684);
     let info = c.get_in_message_info().unwrap();
-    assert_eq!(info.step, 40);
+    assert_eq!(info.step, 41);
     assert_eq!(info.server_state, 1);
     assert_eq!(c.pause_simulation(OpMode::OneshotWait), ReturnCode::OK);
     assert_eq!(c.synchronous_trigger(), ReturnCode::REMOTE_ERROR, "paused");

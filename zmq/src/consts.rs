@@ -10,6 +10,8 @@ pub const HANDLE_PARENT: i64 = -11;
 pub const HANDLE_SCENE: i64 = -12;
 /// `sim.handle_app`.
 pub const HANDLE_APP: i64 = -13;
+/// `sim.handleflag_axis`: angular velocities in axis form.
+pub const HANDLEFLAG_AXIS: i64 = 0x0040_0000;
 /// `sim.handleflag_wxyzquat`: quaternions w first.
 pub const HANDLEFLAG_WXYZQUAT: i64 = 0x0100_0000;
 /// `sim.simulation_stopped`.
@@ -54,7 +56,7 @@ pub const CONSTANTS: &[(&str, i64)] = &[
     ("handle_scene", HANDLE_SCENE),
     ("handle_app", HANDLE_APP),
     ("handle_inverse", -14),
-    ("handleflag_axis", 0x0040_0000),
+    ("handleflag_axis", HANDLEFLAG_AXIS),
     ("handleflag_reljointbaseframe", 0x0040_0000),
     ("handleflag_abscoords", 0x0080_0000),
     ("handleflag_depthbuffer", 0x0080_0000),

@@ -60,6 +60,7 @@ impl FakeWorld {
             Call::GetObjectPosition { .. } => Value::Vec3([1.0, 2.0, 0.5]),
             Call::GetObjectOrientation { .. } => Value::Vec3([0.0, 0.0, 1.0]),
             Call::GetJointPosition { joint: 11 } => Value::Float(self.step as f64),
+            Call::GetJointVelocity { joint: 11 } => Value::Float(-2.5),
             Call::SetJointTargetVelocity { .. } | Call::Ping => Value::None,
             Call::StartSimulation => {
                 self.running = true;
@@ -505,6 +506,33 @@ fn quaternions_and_vision_packets_have_their_client_layouts() {
     let vision = &got[1].2;
     assert_eq!(vision.len(), 1 + 4 + 8 + 21 * 4);
     assert_eq!(vision[1..13], [int(2), int(15), int(6)].concat());
+}
+
+#[test]
+fn a_joint_velocity_is_float_parameter_2012_and_other_parameters_are_refused() {
+    let (mut session, mut world, mut client) = setup();
+    let blocks = [
+        block(
+            GET_OBJECT_FLOAT_PARAMETER,
+            OpMode::Blocking,
+            &ints(11, 2012),
+            &[],
+            0,
+            0,
+        ),
+        block(
+            GET_OBJECT_FLOAT_PARAMETER,
+            OpMode::Blocking,
+            &ints(11, 2013),
+            &[],
+            0,
+            0,
+        ),
+    ];
+    let (_, got, _) = exchange(&mut session, &mut world, &client.message(&blocks), 0);
+    assert_eq!(got[0].3, 0, "served");
+    assert_eq!(got[0].2, (-2.5f32).to_le_bytes());
+    assert_eq!(got[1].3, STATUS_ERROR, "not served");
 }
 
 #[test]

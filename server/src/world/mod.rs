@@ -19,6 +19,7 @@ pub mod raycast;
 pub mod reference;
 mod scanning;
 pub mod signals;
+mod velocity;
 pub mod youbot;
 
 pub use signals::Signals;
@@ -49,6 +50,9 @@ pub struct Robot {
     pub model: RobotModel,
     /// Pose of `youBot_center` in the world.
     pub pose: Pose2,
+    /// Pose of `youBot_center` before the latest step (velocities are the
+    /// difference over the step).
+    pub previous_pose: Pose2,
     /// Target joint speeds of the wheels (fl, rl, rr, fr), rad/s.
     pub wheel_targets: WheelSpeeds,
     /// Actual joint speeds of the wheels, rad/s.
@@ -123,6 +127,7 @@ impl World {
             .map(|r| Robot {
                 model: r.model,
                 pose: r.start,
+                previous_pose: r.start,
                 wheel_targets: [0.0; 4],
                 wheel_speeds: [0.0; 4],
                 wheel_angles: [0.0; 4],
@@ -357,6 +362,7 @@ impl World {
             *angle = wrap_joint(*angle + speed * dt);
         }
         r.twist = twist;
+        r.previous_pose = start;
         r.pose = Pose2 {
             yaw: wrap_yaw(pose.yaw),
             ..pose

@@ -79,8 +79,11 @@ const FUNCTIONS: &[(&str, Handler)] = &[
     ("getObjectOrientation", objects::get_object_orientation),
     ("getObjectQuaternion", objects::get_object_quaternion),
     ("getObjectPose", objects::get_object_pose),
+    ("getObjectVelocity", objects::get_object_velocity),
+    ("getVelocity", objects::get_object_velocity),
     ("setJointTargetVelocity", sensors::set_joint_target_velocity),
     ("getJointPosition", sensors::get_joint_position),
+    ("getJointVelocity", sensors::get_joint_velocity),
     ("readVisionSensor", sensors::read_vision_sensor),
     ("getSimulationTime", simulation::get_simulation_time),
     (

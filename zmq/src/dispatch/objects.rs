@@ -9,7 +9,7 @@ use super::args::{ApiResult, Args};
 use super::then::Then;
 use super::{Ctx, Step};
 use crate::cbor::Value;
-use crate::consts::{HANDLEFLAG_WXYZQUAT, HANDLE_PARENT, HANDLE_WORLD};
+use crate::consts::{HANDLEFLAG_AXIS, HANDLEFLAG_WXYZQUAT, HANDLE_PARENT, HANDLE_WORLD};
 use crate::path::PathError;
 
 /// CoppeliaSim's text for a path that finds nothing (apiErrors.h).
@@ -127,6 +127,25 @@ pub(crate) fn get_object_quaternion(ctx: &mut Ctx<'_>, args: Args<'_>) -> ApiRes
             relative_to,
         }],
         Then::Quaternion { wxyz },
+    ))
+}
+
+/// `sim.getObjectVelocity(handle)` and its older name `sim.getVelocity`:
+/// `[vx, vy, vz], [wx, wy, wz]`, m/s and rad/s in the world frame over the
+/// latest step. The angular velocity is the axis form (about the world's
+/// axes) with or without `sim.handleflag_axis` on the handle: simx's objects
+/// turn about z only.
+pub(crate) fn get_object_velocity(ctx: &mut Ctx<'_>, args: Args<'_>) -> ApiResult<Step> {
+    let mut object = args.handle(0)?;
+    if object >= 0 {
+        object &= !(HANDLEFLAG_AXIS as i32);
+    }
+    if !ctx.tree.contains(object) {
+        return Err(NO_OBJECT.into());
+    }
+    Ok(Step::native(
+        vec![Call::GetObjectVelocity { object }],
+        Then::Velocity,
     ))
 }
 

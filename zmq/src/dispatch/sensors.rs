@@ -17,7 +17,7 @@ fn known_handle(ctx: &Ctx<'_>, args: Args<'_>) -> ApiResult<i32> {
 
 /// `sim.setJointTargetVelocity(handle, velocity, motionParams = {})`:
 /// rad/s; the motion parameters are ignored (simx's wheels follow their
-/// target at once).
+/// target within the youBot's acceleration limit).
 pub(crate) fn set_joint_target_velocity(ctx: &mut Ctx<'_>, args: Args<'_>) -> ApiResult<Step> {
     let joint = known_handle(ctx, args)?;
     let velocity = args.number(1)?;
@@ -32,6 +32,16 @@ pub(crate) fn get_joint_position(ctx: &mut Ctx<'_>, args: Args<'_>) -> ApiResult
     let joint = known_handle(ctx, args)?;
     Ok(Step::native(
         vec![Call::GetJointPosition { joint }],
+        Then::Float,
+    ))
+}
+
+/// `sim.getJointVelocity(handle)`: rad/s (a wheel's actual speed; the arm
+/// and the Hokuyo joints hold still).
+pub(crate) fn get_joint_velocity(ctx: &mut Ctx<'_>, args: Args<'_>) -> ApiResult<Step> {
+    let joint = known_handle(ctx, args)?;
+    Ok(Step::native(
+        vec![Call::GetJointVelocity { joint }],
         Then::Float,
     ))
 }

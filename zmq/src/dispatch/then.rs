@@ -54,8 +54,10 @@ pub(crate) enum Then {
         /// w first.
         wxyz: bool,
     },
-    /// A float (a joint position).
+    /// A float (a joint position or velocity).
     Float,
+    /// `getObjectVelocity`: `[[vx, vy, vz], [wx, wy, wz]]`.
+    Velocity,
     /// `readVisionSensor`: `[result, packet1, packet2]`, or `[-1]` on failure.
     Vision,
     /// A signal or property value.
@@ -198,6 +200,13 @@ fn from_results(then: Then, results: &[CallResult]) -> Next {
         },
         Then::Float => match results.first() {
             Some(CallResult::Ok(Native::Float(x))) => Next::Ret(vec![Value::Float(*x)]),
+            Some(CallResult::Err(e)) => Next::Err(e.clone()),
+            other => unexpected(&format!("{other:?}")),
+        },
+        Then::Velocity => match results.first() {
+            Some(CallResult::Ok(Native::Velocity { linear, angular })) => {
+                Next::Ret(vec![Value::from(&linear[..]), Value::from(&angular[..])])
+            }
             Some(CallResult::Err(e)) => Next::Err(e.clone()),
             other => unexpected(&format!("{other:?}")),
         },

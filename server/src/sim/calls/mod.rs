@@ -33,6 +33,8 @@ impl Sim {
                 self.set_joint_target_velocity(client, *joint, *velocity)
             }
             Call::GetJointPosition { joint } => self.joint_position(*joint),
+            Call::GetObjectVelocity { object } => self.object_velocity(*object),
+            Call::GetJointVelocity { joint } => self.joint_velocity(*joint),
             Call::GetCollisionCount { robot } => self.collision_count(*robot),
             Call::ClaimRobot { robot } => self.claim_robot(client, *robot),
             Call::ReleaseRobot { robot } => self.release_robot(client, *robot),

@@ -46,6 +46,17 @@ impl Sim {
         Ok(Value::Float(self.world.joint_position(joint)?))
     }
 
+    /// `simxGetObjectVelocity`: linear (m/s) and angular (rad/s), world frame.
+    pub(super) fn object_velocity(&self, object: i32) -> Result<Value> {
+        let (linear, angular) = self.world.object_velocity(object)?;
+        Ok(Value::Velocity { linear, angular })
+    }
+
+    /// A joint's velocity, rad/s.
+    pub(super) fn joint_velocity(&self, joint: i32) -> Result<Value> {
+        Ok(Value::Float(self.world.joint_velocity(joint)?))
+    }
+
     /// How many contacts the robot that `robot` belongs to has had.
     pub(super) fn collision_count(&self, robot: i32) -> Result<Value> {
         let r = self.robot_for(robot)?;

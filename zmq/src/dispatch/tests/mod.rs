@@ -189,6 +189,24 @@ fn joints_and_the_hokuyo() {
         r.ret("sim.getJointPosition", vec![i(12)]),
         vec![Value::Float(0.12)]
     );
+    assert_eq!(
+        r.ret("sim.getJointVelocity", vec![i(12)]),
+        vec![Value::Float(-6.0)]
+    );
+    for (func, handle) in [
+        ("sim.getObjectVelocity", 10),
+        ("sim.getVelocity", 10),
+        ("sim.getObjectVelocity", 10 | 0x0040_0000),
+    ] {
+        let v = r.ret(func, vec![i(handle)]);
+        assert_eq!(v.len(), 2, "{func}: two lists, as CoppeliaSim returns");
+        assert_eq!(floats(&v[0]), vec![10.0, 0.25, 0.0], "{func}");
+        assert_eq!(floats(&v[1]), vec![0.0, 0.0, -1.5], "{func}");
+    }
+    assert_eq!(
+        r.err("sim.getObjectVelocity", vec![i(99)]),
+        "in sim.getObjectVelocity: object does not exist."
+    );
     let scan = r.ret("sim.readVisionSensor", vec![i(13)]);
     assert_eq!(scan.len(), 3);
     assert_eq!(scan[0], i(1));

@@ -89,6 +89,11 @@ impl FakeSim {
             }
             Call::SetJointTargetVelocity { .. } => CallResult::Err("not finite".into()),
             Call::GetJointPosition { joint } => ok(Native::Float(f64::from(*joint) * 0.01)),
+            Call::GetJointVelocity { joint } => ok(Native::Float(f64::from(*joint) * -0.5)),
+            Call::GetObjectVelocity { object } => ok(Native::Velocity {
+                linear: [f64::from(*object), 0.25, 0.0],
+                angular: [0.0, 0.0, -1.5],
+            }),
             Call::ReadVisionSensor {
                 sensor: 3 | 4 | 13 | 14,
             } => ok(Native::Vision {
