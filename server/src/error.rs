@@ -64,6 +64,9 @@ pub enum Error {
     /// A protocol failure on one connection.
     #[error("protocol error: {0}")]
     Protocol(String),
+    /// The live view or its MCAP log refused something (a bad map signal, a file that cannot be written).
+    #[error("view: {0}")]
+    View(#[from] simx_view::ViewError),
     /// A record file that cannot be replayed.
     #[error("bad record file: {0}")]
     Record(String),

@@ -5,6 +5,8 @@
 //! - [`record`]: world commands, recording and replay;
 //! - [`sim`]: the task that owns the world, paces it, runs the lockstep
 //!   barrier and the calls, and that every listener talks to;
+//! - [`view`]: the world as the live view (`simx-view`) and its MCAP log
+//!   see it, and records replayed on the page;
 //! - [`net`]: the listeners, one per wire protocol, over a shared
 //!   connection core (limits, time-outs, shutdown).
 
@@ -12,6 +14,7 @@ pub mod error;
 pub mod net;
 pub mod record;
 pub mod sim;
+pub mod view;
 pub mod world;
 
 pub use error::{Error, Result};

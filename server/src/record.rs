@@ -189,50 +189,88 @@ pub enum ReplayOutcome {
 
 /// Re-run a record headless and check every digest.
 pub fn replay(path: &Path) -> Result<ReplayOutcome> {
-    let mut input = BufReader::new(File::open(path)?);
-    let bad = |e: simx_protocol::ProtocolError| Error::Record(e.to_string());
-    let header: RecordHeader = read_frame(&mut input)
-        .map_err(bad)?
-        .ok_or_else(|| Error::Record("empty file".into()))?;
-    if header.version != RECORD_VERSION {
-        return Err(Error::Record(format!(
-            "record version {} (this server reads {RECORD_VERSION})",
-            header.version
-        )));
-    }
-    let scene = simx_scenes::parse_scene(
-        &header.scene_source,
-        &format!("{} (recorded)", header.scene_name),
-    )?;
-    let mut world = World::new(Arc::new(scene), header.seed);
-    let mut steps = 0;
+    let mut replayer = Replayer::open(path)?;
     loop {
-        let entry = match read_frame::<RecordEntry, _>(&mut input) {
-            Ok(Some(entry)) => entry,
-            Ok(None) => break,
-            Err(simx_protocol::ProtocolError::Truncated) => {
-                return Ok(ReplayOutcome::Truncated { steps })
-            }
-            Err(e) => return Err(bad(e)),
-        };
-        match entry {
-            RecordEntry::Apply { command, .. } => {
-                // A command the live server refused was not recorded; one that fails here is a divergence too.
-                command.apply(&mut world)?;
-            }
-            RecordEntry::Step { step, digest } => {
-                world.step();
-                steps += 1;
-                let now = world.digest();
-                if world.steps() != step || now != digest {
-                    return Ok(ReplayOutcome::Diverged {
-                        step,
-                        recorded: digest,
-                        replayed: now,
-                    });
+        if let Some(outcome) = replayer.next_step()? {
+            return Ok(outcome);
+        }
+    }
+}
+
+/// A record replayed step by step ([`replay`] runs it to the end; the live
+/// view's replay paces it): the world it rebuilds, and where it is.
+#[derive(Debug)]
+pub struct Replayer {
+    input: BufReader<File>,
+    world: World,
+    steps: u64,
+}
+
+impl Replayer {
+    /// Open a record: read its header, check its version, build its scene's world.
+    pub fn open(path: &Path) -> Result<Replayer> {
+        let mut input = BufReader::new(File::open(path)?);
+        let header: RecordHeader = read_frame(&mut input)
+            .map_err(bad_record)?
+            .ok_or_else(|| Error::Record("empty file".into()))?;
+        if header.version != RECORD_VERSION {
+            return Err(Error::Record(format!(
+                "record version {} (this server reads {RECORD_VERSION})",
+                header.version
+            )));
+        }
+        let scene = simx_scenes::parse_scene(
+            &header.scene_source,
+            &format!("{} (recorded)", header.scene_name),
+        )?;
+        Ok(Replayer {
+            input,
+            world: World::new(Arc::new(scene), header.seed),
+            steps: 0,
+        })
+    }
+
+    /// The world as replayed so far.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// Apply the record's commands up to its next step and run it: `None`
+    /// when the step's digest matched, else how the replay ended (the
+    /// record's end, its cut, or a divergence).
+    pub fn next_step(&mut self) -> Result<Option<ReplayOutcome>> {
+        loop {
+            let entry = match read_frame::<RecordEntry, _>(&mut self.input) {
+                Ok(Some(entry)) => entry,
+                Ok(None) => return Ok(Some(ReplayOutcome::Ok { steps: self.steps })),
+                Err(simx_protocol::ProtocolError::Truncated) => {
+                    return Ok(Some(ReplayOutcome::Truncated { steps: self.steps }))
+                }
+                Err(e) => return Err(bad_record(e)),
+            };
+            match entry {
+                RecordEntry::Apply { command, .. } => {
+                    // A command the live server refused was not recorded; one that fails here is a divergence too.
+                    command.apply(&mut self.world)?;
+                }
+                RecordEntry::Step { step, digest } => {
+                    self.world.step();
+                    self.steps += 1;
+                    let now = self.world.digest();
+                    if self.world.steps() != step || now != digest {
+                        return Ok(Some(ReplayOutcome::Diverged {
+                            step,
+                            recorded: digest,
+                            replayed: now,
+                        }));
+                    }
+                    return Ok(None);
                 }
             }
         }
     }
-    Ok(ReplayOutcome::Ok { steps })
+}
+
+fn bad_record(e: simx_protocol::ProtocolError) -> Error {
+    Error::Record(e.to_string())
 }

@@ -72,6 +72,15 @@ impl Drop for ViewerSlot {
     }
 }
 
+impl std::fmt::Debug for ViewHub {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ViewHub")
+            .field("viewers", &self.viewer_count())
+            .field("max_viewers", &self.inner.max_viewers)
+            .finish_non_exhaustive()
+    }
+}
+
 impl ViewHub {
     /// A hub for `scene`, with at most [`DEFAULT_MAX_VIEWERS`] pages streaming.
     pub fn new(scene: &simx_scenes::Scene) -> Self {

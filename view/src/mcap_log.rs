@@ -244,6 +244,10 @@ fn laser_scan(time: f64, scan: &ScanView) -> Value {
         let bin = ((a / spacing).round() as usize).min(bins - 1);
         ranges[bin] = ranges[bin].min(range);
     }
+    // Millimetres are the laser's resolution; shorter numbers keep a long run's file small.
+    for r in ranges.iter_mut().filter(|r| r.is_finite()) {
+        *r = libm::round(*r * 1000.0) / 1000.0;
+    }
     json!({"timestamp": stamp(time), "frame_id": "world", "pose": pose(ox, oy, 0.0),
         "start_angle": start, "end_angle": end, "ranges": ranges, "intensities": []})
 }

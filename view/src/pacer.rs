@@ -41,6 +41,11 @@ impl FramePacer {
         }
     }
 
+    /// When the next frame will be due; `None` before the first.
+    pub fn next_due(&self) -> Option<Instant> {
+        self.last.map(|last| last + self.interval)
+    }
+
     /// The interval between two frames.
     pub fn interval(&self) -> Duration {
         self.interval

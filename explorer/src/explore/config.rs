@@ -98,6 +98,12 @@ pub struct ExploreConfig {
     pub unknown_clearance: f64,
     /// Draw one `plan_NNN.png` per plan into this directory.
     pub plot_dir: Option<std::path::PathBuf>,
+    /// Send the map, target, path and roadmap to the server's live view as
+    /// the string signal `simx.view.map.<robot>` (see `explore/picture.rs`),
+    /// after each plan and at most once a simulated second while scanning.
+    /// The server keeps it out of the world, so no digest changes; off by
+    /// default, as it costs an encoding and some bytes per picture.
+    pub publish_map: bool,
     /// Scene ground truth for live coverage (the coverage curve, so t90/t99, and progress reports).
     pub truth: Option<(GroundTruth, Vec<bool>)>,
 }
@@ -132,6 +138,7 @@ impl ExploreConfig {
             stall_timeout: 20.0,
             unknown_clearance: simx_scenes::RobotModel::YouBot.footprint_radius() + 0.1,
             plot_dir: None,
+            publish_map: false,
             truth: None,
         }
     }

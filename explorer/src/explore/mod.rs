@@ -16,6 +16,7 @@
 mod config;
 mod drive;
 mod escape;
+mod picture;
 mod plan;
 mod plan_map;
 mod report;
@@ -121,6 +122,8 @@ pub struct Explorer<'a> {
     progress: ProgressWatch,
     /// Escapes since the loop last ended a step choosing a target.
     target_escapes: u32,
+    /// What the live view is shown besides the map (see [`picture`]).
+    picture: picture::Picture,
     record: Record,
 }
 
@@ -171,6 +174,7 @@ impl<'a> Explorer<'a> {
             motion: MotionWatch::default(),
             progress: ProgressWatch::default(),
             target_escapes: 0,
+            picture: picture::Picture::default(),
             record: Record::default(),
         })
     }

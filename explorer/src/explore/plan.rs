@@ -41,6 +41,8 @@ impl Explorer<'_> {
             let path = found.as_ref().ok().and_then(|p| p.as_deref());
             plot_plan(dir, self.record.plans, &self.map, &prm, path, pos, target)?;
         }
+        let shown = found.as_ref().ok().and_then(|p| p.as_deref());
+        self.show_plan(target, &prm, shown);
         let grid = self.cfg.frontier == FrontierRule::Grid;
         if grid {
             // Once visited or failed, a target is not chosen again.

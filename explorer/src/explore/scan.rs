@@ -33,9 +33,11 @@ impl Explorer<'_> {
         if let Sweep::Second { goal } = sweep {
             if self.turn_to(goal, yaw) {
                 self.record.scans += 1;
+                self.show_scan(true);
                 return Ok(Stage::Target(None));
             }
         }
+        self.show_scan(false);
         Ok(Stage::Scan(sweep))
     }
 

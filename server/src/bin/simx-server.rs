@@ -59,6 +59,14 @@ struct Args {
     /// replays up to the cut).
     #[arg(long, value_name = "FILE")]
     replay: Option<PathBuf>,
+    /// Serve the live view, a page for a browser, on ADDR:PORT (port 0: any
+    /// free one); with --replay, the record plays there (pause, step, speed).
+    #[arg(long, value_name = "ADDR:PORT")]
+    view: Option<std::net::SocketAddr>,
+    /// Write the run as an MCAP file for Foxglove (scans, poses, transforms
+    /// at 10 Hz of simulated time; clients' map signals as grids and paths).
+    #[arg(long, value_name = "FILE")]
+    mcap: Option<PathBuf>,
 }
 
 const ABOUT: &str = "\
@@ -169,7 +177,11 @@ fn run(args: Args) -> anyhow::Result<()> {
         .with_writer(std::io::stderr)
         .init();
     if let Some(file) = &args.replay {
-        return replay_record(file);
+        return match args.view {
+            Some(at) => view_replay(file, at, args.mcap.as_deref()),
+            None if args.mcap.is_some() => anyhow::bail!("--mcap with --replay needs --view"),
+            None => replay_record(file),
+        };
     }
     let scene = Arc::new(simx_scenes::load(&args.scene)?);
     let mut config = ServerConfig::new(scene.clone());
@@ -187,6 +199,8 @@ fn run(args: Args) -> anyhow::Result<()> {
     config.sim.autostart = args.autostart;
     config.sim.sync_clients = args.sync_clients;
     config.sim.record = args.record;
+    config.sim.mcap = args.mcap;
+    let view_at = args.view;
     let rt = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()?;
@@ -202,6 +216,10 @@ fn run(args: Args) -> anyhow::Result<()> {
             ListenerPort::On(port) => Some(listen(&bind, port).await?),
             ListenerPort::Off => None,
         };
+        let view = match view_at {
+            Some(at) => Some(listen_view(at, &mut config).await?),
+            None => None,
+        };
         // Every line in one write, once every listener is bound: a reader
         // that takes the first line and closes the pipe does not make the
         // others fail.
@@ -212,9 +230,16 @@ fn run(args: Args) -> anyhow::Result<()> {
         if let Some(zmq) = &zmq {
             lines += &format!("zmq listening on {}\n", zmq.local_addr()?);
         }
+        if let Some((view, _)) = &view {
+            lines += &format!("view listening on {}\n", view.local_addr()?);
+        }
         print!("{lines}");
         std::io::Write::flush(&mut std::io::stdout())?;
-        simx_server::serve(native, legacy, zmq, config, stop_signal()).await?;
+        let stop = StopOnce::watch();
+        if let Some((listener, hub)) = view {
+            tokio::spawn(simx_view::serve(listener, hub, stop.wait()));
+        }
+        simx_server::serve(native, legacy, zmq, config, stop.wait()).await?;
         anyhow::Ok(())
     })
 }
@@ -270,4 +295,83 @@ async fn stop_signal() {
         }
     }
     tracing::info!("stop signal received");
+}
+
+/// The stop signal, for every task that waits for it (the listeners and the view).
+#[derive(Clone)]
+struct StopOnce(tokio::sync::watch::Receiver<bool>);
+
+impl StopOnce {
+    /// Watches for Ctrl-C or SIGTERM ([`stop_signal`]) on the current runtime.
+    fn watch() -> StopOnce {
+        let (tx, rx) = tokio::sync::watch::channel(false);
+        tokio::spawn(async move {
+            stop_signal().await;
+            let _ = tx.send(true);
+        });
+        StopOnce(rx)
+    }
+
+    /// Completes once the signal has come.
+    fn wait(&self) -> impl std::future::Future<Output = ()> + Send + 'static {
+        let mut rx = self.0.clone();
+        async move {
+            let _ = rx.wait_for(|stopped| *stopped).await;
+        }
+    }
+}
+
+/// `--view`: its listener, and the hub the simulation feeds.
+async fn listen_view(
+    at: std::net::SocketAddr,
+    config: &mut ServerConfig,
+) -> anyhow::Result<(tokio::net::TcpListener, simx_view::ViewHub)> {
+    let listener = tokio::net::TcpListener::bind(at)
+        .await
+        .with_context(|| format!("cannot listen on {at} for the view"))?;
+    let hub = simx_view::ViewHub::new(&config.sim.scene);
+    config.sim.view = Some(hub.clone());
+    Ok((listener, hub))
+}
+
+/// `--replay FILE --view ADDR:PORT`: the record plays on the page until
+/// Ctrl-C; the outcome is printed as soon as it is known (exit 1 if it diverged).
+fn view_replay(
+    file: &std::path::Path,
+    at: std::net::SocketAddr,
+    mcap: Option<&std::path::Path>,
+) -> anyhow::Result<()> {
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()?;
+    let scene = simx_server::record::Replayer::open(file)
+        .with_context(|| format!("replaying {}", file.display()))?
+        .world()
+        .scene()
+        .clone();
+    let outcome = rt.block_on(async move {
+        let listener = tokio::net::TcpListener::bind(at)
+            .await
+            .with_context(|| format!("cannot listen on {at} for the view"))?;
+        println!("view listening on {}", listener.local_addr()?);
+        let hub = simx_view::ViewHub::new(&scene);
+        let stop = StopOnce::watch();
+        tokio::spawn(simx_view::serve(listener, hub.clone(), stop.wait()));
+        let report = |outcome: &ReplayOutcome| println!("{}", describe(outcome));
+        simx_server::view::replay_in_view(file, hub, mcap, 1.0, report, stop.wait())
+            .await
+            .with_context(|| format!("replaying {}", file.display()))
+    })?;
+    if matches!(outcome, Some(ReplayOutcome::Diverged { .. })) {
+        std::process::exit(1);
+    }
+    Ok(())
+}
+
+fn describe(outcome: &ReplayOutcome) -> String {
+    match outcome {
+        ReplayOutcome::Ok { steps } => format!("replay ok: {steps} steps"),
+        ReplayOutcome::Truncated { steps } => format!("replay ok: {steps} steps, then the record ends in the middle of an entry"),
+        ReplayOutcome::Diverged { step, recorded, replayed } => format!("replay diverged at step {step}: recorded digest {recorded:016x}, replayed {replayed:016x}"),
+    }
 }

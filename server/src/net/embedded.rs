@@ -15,6 +15,7 @@ pub struct EmbeddedServer {
     addr: SocketAddr,
     legacy_addr: Option<SocketAddr>,
     zmq_addr: Option<SocketAddr>,
+    view_addr: Option<SocketAddr>,
     stop: Option<oneshot::Sender<()>>,
     thread: Option<std::thread::JoinHandle<Result<()>>>,
 }
@@ -32,13 +33,18 @@ impl EmbeddedServer {
         EmbeddedServer::spawn(config, true)
     }
 
-    fn spawn(config: ServerConfig, with_legacy: bool) -> Result<EmbeddedServer> {
+    fn spawn(mut config: ServerConfig, with_legacy: bool) -> Result<EmbeddedServer> {
         let native = loopback()?;
         let legacy = with_legacy.then(loopback).transpose()?;
         let addr = native.local_addr()?;
         let legacy_addr = legacy.as_ref().map(|l| l.local_addr()).transpose()?;
         let zmq = config.zmq_port.map(bound).transpose()?;
         let zmq_addr = zmq.as_ref().map(|l| l.local_addr()).transpose()?;
+        let view = config
+            .view_bind
+            .map(|at| view_listener(at, &mut config))
+            .transpose()?;
+        let view_addr = view.as_ref().map(|(l, _)| l.local_addr()).transpose()?;
         let (stop_tx, stop_rx) = oneshot::channel::<()>();
         let thread = std::thread::Builder::new()
             .name("simx-server".into())
@@ -50,19 +56,36 @@ impl EmbeddedServer {
                     let native = TcpListener::from_std(native)?;
                     let legacy = legacy.map(TcpListener::from_std).transpose()?;
                     let zmq = zmq.map(TcpListener::from_std).transpose()?;
-                    serve(native, legacy, zmq, config, async {
+                    let (view_stop, view_task) = match view {
+                        Some((listener, hub)) => spawn_view(listener, hub)?,
+                        None => (None, None),
+                    };
+                    let served = serve(native, legacy, zmq, config, async {
                         let _ = stop_rx.await;
                     })
-                    .await
+                    .await;
+                    if let Some(stop) = view_stop {
+                        let _ = stop.send(());
+                    }
+                    if let Some(task) = view_task {
+                        let _ = task.await;
+                    }
+                    served
                 })
             })?;
         Ok(EmbeddedServer {
             addr,
             legacy_addr,
             zmq_addr,
+            view_addr,
             stop: Some(stop_tx),
             thread: Some(thread),
         })
+    }
+
+    /// The live view's address (`http://` it), if it serves one.
+    pub fn view_addr(&self) -> Option<SocketAddr> {
+        self.view_addr
     }
 
     /// The address clients connect to.
@@ -96,6 +119,36 @@ impl EmbeddedServer {
             None => Ok(()),
         }
     }
+}
+
+/// The view's listener on `at`, and the hub it serves (the config's, or a new one put there).
+fn view_listener(
+    at: SocketAddr,
+    config: &mut ServerConfig,
+) -> Result<(std::net::TcpListener, simx_view::ViewHub)> {
+    let listener = std::net::TcpListener::bind(at)?;
+    listener.set_nonblocking(true)?;
+    let hub = config
+        .sim
+        .view
+        .get_or_insert_with(|| simx_view::ViewHub::new(&config.sim.scene))
+        .clone();
+    Ok((listener, hub))
+}
+
+type ViewTask = tokio::task::JoinHandle<std::result::Result<(), simx_view::ViewError>>;
+
+/// Serve the view on the current runtime until the returned sender fires.
+fn spawn_view(
+    listener: std::net::TcpListener,
+    hub: simx_view::ViewHub,
+) -> Result<(Option<oneshot::Sender<()>>, Option<ViewTask>)> {
+    let listener = TcpListener::from_std(listener)?;
+    let (stop_tx, stop_rx) = oneshot::channel::<()>();
+    let task = tokio::spawn(simx_view::serve(listener, hub, async {
+        let _ = stop_rx.await;
+    }));
+    Ok((Some(stop_tx), Some(task)))
 }
 
 /// A non-blocking listener on a free loopback port.

@@ -57,6 +57,11 @@ pub struct ServerConfig {
     /// 127.0.0.1 (0: any free one); `None`: none. [`run_with_zmq`] takes
     /// a bound listener instead.
     pub zmq_port: Option<u16>,
+    /// An [`EmbeddedServer`] serves the live view (`simx-view`'s page) on
+    /// this address (port 0: any free one; see [`EmbeddedServer::view_addr`]),
+    /// fed by [`SimConfig::view`], which it fills with a new hub if empty.
+    /// `None`: no page. [`serve`] takes no view; its caller runs `simx_view::serve`.
+    pub view_bind: Option<std::net::SocketAddr>,
 }
 
 impl ServerConfig {
@@ -74,12 +79,15 @@ impl ServerConfig {
                 autostart: false,
                 sync_clients: 0,
                 record: None,
+                view: None,
+                mcap: None,
             },
             max_clients: DEFAULT_MAX_CLIENTS,
             handshake_timeout: Duration::from_secs(10),
             stall_timeout: Duration::from_secs(10),
             frame_memory: 1 << 30,
             zmq_port: None,
+            view_bind: None,
         }
     }
 }

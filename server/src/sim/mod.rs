@@ -19,6 +19,7 @@
 //! | `lockstep.rs` | the barrier: when synchronous clients step the world, and deferred triggers |
 //! | `budget.rs` | the reply budget that keeps any reply within one frame |
 //! | `recording.rs` | applying world commands and stepping, with the record |
+//! | `viewing.rs` | the live view and MCAP log: frames after steps, map signals (kept out of the world) |
 //! | `hokuyo_packets.rs` | the fastHokuyo's `simxReadVisionSensor` packets |
 //! | `calls/` | the calls themselves, one file per family |
 //!
@@ -33,6 +34,7 @@ mod handle;
 mod hokuyo_packets;
 mod lockstep;
 mod recording;
+pub(crate) mod viewing;
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -44,6 +46,7 @@ use tokio::sync::mpsc::UnboundedReceiver;
 
 use crate::error::Result;
 use crate::record::Recorder;
+use crate::view::ViewTap;
 use crate::world::World;
 pub use batch::MAX_STREAMS;
 pub use calls::signals::{MAX_SIGNALS, MAX_SIGNAL_BYTES};
@@ -94,6 +97,12 @@ pub struct SimConfig {
     pub sync_clients: usize,
     /// Record applied commands to this file.
     pub record: Option<std::path::PathBuf>,
+    /// The live view's hub: while a page streams, a frame is published
+    /// after a step at most 30 times a second of wall clock; map signals
+    /// are handed to it. `None`: no view.
+    pub view: Option<simx_view::ViewHub>,
+    /// Log the run to this MCAP file (Foxglove's schemas; see [`crate::view`]).
+    pub mcap: Option<std::path::PathBuf>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -118,6 +127,7 @@ struct Sim {
     /// The world's digest, while no command or step has changed it.
     digest: Option<u64>,
     recorder: Option<Recorder>,
+    view: ViewTap,
     next_free_step: Instant,
 }
 
@@ -172,7 +182,11 @@ async fn run_sim(config: SimConfig, mut rx: UnboundedReceiver<SimMsg>) -> Result
                 }
             }
         }
+        let steps = sim.world.steps();
         sim.advance();
+        if sim.world.steps() == steps {
+            sim.view_idle();
+        }
         sim.flush_record_if_due();
     }
     sim.shutdown();
@@ -197,6 +211,7 @@ impl Sim {
             Some(path) => Some(Recorder::create(path, &world)?),
             None => None,
         };
+        let view = ViewTap::new(config.view.clone(), config.mcap.as_deref(), &config.scene)?;
         Ok(Sim {
             state: if config.autostart {
                 RunState::Running
@@ -210,6 +225,7 @@ impl Sim {
             claims: BTreeMap::new(),
             digest: None,
             recorder,
+            view,
             next_free_step: Instant::now(),
             config,
         })
@@ -257,7 +273,7 @@ impl Sim {
             self.clients.values().any(|c| c.pending.is_some()).then(|| {
                 Instant::now() + Duration::from_millis(100).min(self.config.client_timeout)
             });
-        [record_flush, free_step, stall_check]
+        [record_flush, free_step, stall_check, self.view.next_due()]
             .into_iter()
             .flatten()
             .min()
@@ -298,5 +314,6 @@ impl Sim {
             }
         }
         self.finish_record();
+        self.view.finish();
     }
 }

@@ -40,6 +40,7 @@ impl Sim {
                 self.recorder = None;
             }
         }
+        self.view_after_step();
         debug!(step = self.world.steps(), "stepped");
     }
 

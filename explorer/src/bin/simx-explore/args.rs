@@ -48,6 +48,19 @@ pub struct Args {
     /// The embedded server records the run (simx-server --replay FILE checks it).
     #[arg(long, value_name = "FILE", conflicts_with = "connect")]
     pub record: Option<PathBuf>,
+    /// Serve the live view on ADDR:PORT (port 0: a free one; the address
+    /// is printed on stderr as `view listening on ADDR:PORT`): the world,
+    /// and each explorer's map, target, path and roadmap.
+    #[arg(long, value_name = "ADDR:PORT", conflicts_with = "connect")]
+    pub view: Option<std::net::SocketAddr>,
+    /// After the exploration, keep serving the view until killed (Ctrl-C, SIGTERM).
+    #[arg(long, requires = "view", conflicts_with = "mcap")]
+    pub hold: bool,
+    /// The embedded server writes the run as an MCAP file (Foxglove): laser
+    /// scans, poses and transforms at 10 Hz of simulated time, each
+    /// explorer's map as a grid and its path.
+    #[arg(long, value_name = "FILE", conflicts_with = "connect")]
+    pub mcap: Option<PathBuf>,
 }
 
 fn after_help() -> String {
@@ -95,6 +108,9 @@ mod tests {
             &["--max-sim-time", "inf"],
             &["--frontier", "spiral"],
             &["--record", "r", "--connect", "127.0.0.1:1"],
+            &["--view", "127.0.0.1:0", "--connect", "127.0.0.1:1"],
+            &["--view", "localhost"],
+            &["--hold"],
         ] {
             let e =
                 Args::try_parse_from(std::iter::once("simx-explore").chain(bad.iter().copied()))

@@ -55,6 +55,9 @@ fn run(a: &Args) -> anyhow::Result<i32> {
         Some(addr) => addr.clone(),
         None => {
             let server = embedded_server(a, &scene, robots.len())?;
+            if let Some(view) = server.view_addr() {
+                eprintln!("view listening on {view}");
+            }
             let addr = server.addr().to_string();
             _server = server;
             addr
@@ -79,6 +82,9 @@ fn run(a: &Args) -> anyhow::Result<i32> {
         wall_time_s,
     });
     report(a, &summary)?;
+    if a.hold {
+        hold();
+    }
     if !summary.finished() {
         eprintln!(
             "simx-explore: --max-sim-time of {} s reached before the exploration ended",
@@ -122,7 +128,17 @@ fn embedded_server(a: &Args, scene: &Arc<Scene>, robots: usize) -> anyhow::Resul
     // All explorers start at step 0 together, whatever the thread timing.
     config.sim.sync_clients = robots;
     config.sim.record = a.record.clone();
+    config.sim.mcap = a.mcap.clone();
+    config.view_bind = a.view;
     Ok(EmbeddedServer::start(config)?)
+}
+
+/// `--hold`: the page stays up, showing the end of the run, until the process is killed.
+fn hold() -> ! {
+    eprintln!("simx-explore: the exploration has ended; the view stays up until killed (Ctrl-C)");
+    loop {
+        std::thread::park();
+    }
 }
 
 /// The configuration of the `k`-th explorer.
@@ -135,6 +151,7 @@ fn config(a: &Args, scene: &Scene, robot: &str, k: usize, spec: GridSpec) -> Exp
     cfg.max_sim_time = a.max_sim_time;
     cfg.grid = spec;
     cfg.truth = ground_truth(scene, robot, spec);
+    cfg.publish_map = a.view.is_some() || a.mcap.is_some();
     if a.plots {
         cfg.plot_dir = Some(if a.robots > 1 {
             a.out.join(robot.replace('#', "_"))

@@ -2,9 +2,11 @@
 //! server's limits on how many signals and how many bytes it holds.
 
 use simx_protocol::{SignalKind, SignalValue, Value};
+use simx_view::map_signal_robot;
 
 use crate::error::{Error, Result};
 use crate::record::WorldCommand;
+use crate::sim::viewing::no_map_signal;
 use crate::sim::Sim;
 
 /// Most signals (of all three kinds together) the server holds.
@@ -15,6 +17,9 @@ pub const MAX_SIGNAL_BYTES: usize = 64 << 20;
 impl Sim {
     /// `simxGet…Signal`.
     pub(super) fn get_signal(&self, kind: SignalKind, name: &str) -> Result<Value> {
+        if kind == SignalKind::String && map_signal_robot(name).is_some() {
+            return Err(no_map_signal(name));
+        }
         let s = &self.world.signals;
         let value = match kind {
             SignalKind::Integer => s.ints().get(name).map(|v| Value::Int(*v)),
@@ -42,6 +47,9 @@ impl Sim {
                 });
             }
         }
+        if let (SignalValue::String(bytes), Some(robot)) = (value, map_signal_robot(name)) {
+            return self.set_map_signal(robot, bytes);
+        }
         self.check_signal_room(name, value)?;
         let command = WorldCommand::SetSignal {
             name: name.to_string(),
@@ -57,6 +65,9 @@ impl Sim {
         kind: SignalKind,
         name: &str,
     ) -> Result<Value> {
+        if let (SignalKind::String, Some(robot)) = (kind, map_signal_robot(name)) {
+            return self.clear_map_signal(robot);
+        }
         let command = WorldCommand::ClearSignal {
             kind,
             name: name.to_string(),
