@@ -112,6 +112,10 @@ pub struct LockstepArgs {
     /// [default: 100, or 0 on one core].
     #[arg(long, value_name = "U")]
     pub spin_us: Option<u64>,
+    /// Serve the live view and keep N pages streaming it during the run
+    /// (raw `/stream` clients); 0: no view at all.
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub view_pages: usize,
 }
 
 /// `simx-bench churn`.

@@ -13,6 +13,7 @@ use simx_protocol::{OpMode, ReturnCode};
 use simx_server::world::HOKUYO_SIGNAL;
 
 use crate::args::{LockstepArgs, ReplayArgs};
+use crate::view_pages::Pages;
 use crate::{arc_targets, sync_server};
 
 /// `simx-bench lockstep`.
@@ -21,8 +22,15 @@ pub fn lockstep_bench(a: &LockstepArgs) -> anyhow::Result<serde_json::Value> {
     let base = simx_scenes::load(&a.scene.scene)?;
     let scene = Arc::new(base.with_robots(a.clients, a.seed.seed)?);
     let server = sync_server(scene.clone(), |c| {
-        c.sim.client_timeout = Duration::from_secs(30)
+        c.sim.client_timeout = Duration::from_secs(30);
+        if a.view_pages > 0 {
+            c.view_bind = Some(([127, 0, 0, 1], 0).into());
+        }
     })?;
+    let pages = match server.view_addr() {
+        Some(view) => Some(Pages::open(view, a.view_pages)?),
+        None => None,
+    };
     let addr = server.addr().to_string();
     let ready = Arc::new(Barrier::new(a.clients + 1));
     let workers: Vec<_> = scene
@@ -48,6 +56,7 @@ pub fn lockstep_bench(a: &LockstepArgs) -> anyhow::Result<serde_json::Value> {
         );
     }
     let elapsed = t0.elapsed().as_secs_f64();
+    let seen = pages.map(Pages::close).transpose()?;
     server.stop()?;
     let steps_per_s = steps as f64 / elapsed;
     eprintln!(
@@ -56,6 +65,12 @@ pub fn lockstep_bench(a: &LockstepArgs) -> anyhow::Result<serde_json::Value> {
         a.clients,
         steps_per_s * a.clients as f64,
     );
+    if let Some(seen) = &seen {
+        eprintln!(
+            "view: {} pages streaming, {:.1} frames/s each on average, {:.1} the slowest",
+            a.view_pages, seen.mean_fps, seen.slowest_fps
+        );
+    }
     Ok(json!({
         "bench": "lockstep",
         "scene": scene.name,
@@ -63,6 +78,9 @@ pub fn lockstep_bench(a: &LockstepArgs) -> anyhow::Result<serde_json::Value> {
         "steps": steps,
         "steps_per_s": steps_per_s,
         "aggregate_steps_per_s": steps_per_s * a.clients as f64,
+        "view_pages": a.view_pages,
+        "page_fps_slowest": seen.as_ref().map(|s| s.slowest_fps),
+        "page_fps_mean": seen.as_ref().map(|s| s.mean_fps),
     }))
 }
 

@@ -8,6 +8,7 @@ mod churn;
 mod lockstep;
 mod requests;
 mod signals;
+mod view_pages;
 mod world;
 
 use std::sync::Arc;

@@ -264,7 +264,8 @@ impl Sim {
     }
 
     /// When the task must wake up without a message: a record flush, a
-    /// real-time step, or a look at the barrier for stalled clients.
+    /// real-time step, a look at the barrier for stalled clients, or a
+    /// frame for the live view.
     fn next_deadline(&self) -> Option<Instant> {
         let record_flush = self.recorder.as_ref().and_then(Recorder::flush_due);
         let free_step = (self.free_running() && self.config.pacing == Pacing::RealTime)

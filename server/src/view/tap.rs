@@ -23,6 +23,9 @@ use crate::world::World;
 /// Frames per second of simulated time in an MCAP log (every other step at V-REP's 50 ms).
 pub const MCAP_RATE: f64 = 10.0;
 
+/// How often the task looks for a new page while none is streaming.
+pub const VIEWER_POLL: std::time::Duration = std::time::Duration::from_millis(100);
+
 /// The publisher's side of the view and of the MCAP log.
 pub struct ViewTap {
     hub: Option<ViewHub>,
@@ -98,10 +101,17 @@ impl ViewTap {
         }
     }
 
-    /// When the next page frame is due, while a page is streaming.
+    /// When the task should look at the view again without a message: the
+    /// next page frame while a page is streaming, else within
+    /// [`VIEWER_POLL`] (so that a page opened while the world waits gets
+    /// its first frame); `None` without a view.
     pub fn next_due(&self) -> Option<Instant> {
-        self.has_viewers()
-            .then(|| self.pacer.next_due().unwrap_or_else(Instant::now))
+        let hub = self.hub.as_ref()?;
+        Some(match self.pacer.next_due() {
+            Some(due) if hub.has_viewers() => due,
+            _ if hub.has_viewers() => Instant::now(),
+            _ => Instant::now() + VIEWER_POLL,
+        })
     }
 
     /// A map signal's bytes for `robot` at simulation time `time`: checked,
