@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
-# MCAP files checked by an independent reader: writes a synthetic run with
-# view/examples/mcap-demo.rs and reads it with the `mcap` package from PyPI
+# MCAP files checked by an independent reader, the `mcap` package from PyPI
 # (installed in a scratch venv outside the repository: $SIMX_VIEW_VENV, by
-# default $TMPDIR/simx-view-venv) through view-mcap-check.py.
+# default $TMPDIR/simx-view-venv): a synthetic run written by
+# view/examples/mcap-demo.rs (view-mcap-check.py), then a real thesis_room
+# exploration, `simx-explore --mcap`, whose message counts and time span
+# must match its summary (view-mcap-explore.py).
 # Usage: scripts/view-mcap-check.sh [STEPS]   (CARGO_TARGET_DIR is honoured)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -14,7 +16,10 @@ if [ ! -x "$venv/bin/python" ] || ! "$venv/bin/python" -c 'import mcap' 2>/dev/n
     "$venv/bin/pip" install -q mcap
 fi
 cargo build --release -q -p simx-view --example mcap-demo
+cargo build --release -q --bin simx-explore
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 expected=$("$target/release/examples/mcap-demo" "$work/run.mcap" "$steps")
 "$venv/bin/python" scripts/view-mcap-check.py "$work/run.mcap" "$expected"
+"$target/release/simx-explore" --scene thesis_room --mcap "$work/explore.mcap" --out "$work/out" --json >/dev/null 2>"$work/explore.err"
+"$venv/bin/python" scripts/view-mcap-explore.py "$work/explore.mcap" "$work/out/summary.json"

@@ -1,9 +1,12 @@
 #!/usr/bin/env bash
-# The live view in a real browser: serves a synthetic scene with
-# view/examples/view-demo.rs, loads the page in headless Chromium (Debian's
+# The live view in a real browser: runs `simx-explore --view 127.0.0.1:0
+# --hold` (a free port; it prints `view listening on ADDR:PORT` on stderr)
+# for 60 s of simulated time, so that the page then holds the end of a
+# partly explored room; loads the page in headless Chromium (Debian's
 # `chromium`, installed when missing), takes a screenshot and checks its
-# pixels with view-check-screenshot.py: the robot drawn where the server
-# says, laser hits on walls, the explorer's map partly filled.
+# pixels with view-check-screenshot.py against what the server says: the
+# robot drawn where it is, laser hits on walls, the explorer's map partly
+# filled.
 # Usage: scripts/view-screenshot.sh [OUT.png]   (CARGO_TARGET_DIR is honoured)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -14,17 +17,20 @@ width=1000 height=800
 if ! command -v chromium >/dev/null; then
     apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null
 fi
-cargo build --release -q -p simx-view --example view-demo
+cargo build --release -q --bin simx-explore
 work=$(mktemp -d)
-"$target/release/examples/view-demo" thesis_room 0 --still >"$work/demo.out" &
-demo=$!
-trap 'kill $demo 2>/dev/null || true; rm -rf "$work"' EXIT
-for _ in $(seq 100); do
-    grep -q '^listening on ' "$work/demo.out" && break
+"$target/release/simx-explore" --view 127.0.0.1:0 --hold --max-sim-time 60 --out "$work/out" \
+    >"$work/explore.out" 2>"$work/explore.err" &
+explorer=$!
+trap 'kill $explorer 2>/dev/null || true; rm -rf "$work"' EXIT
+for _ in $(seq 600); do
+    grep -q 'view stays up' "$work/explore.err" && break
+    kill -0 $explorer 2>/dev/null || break
     sleep 0.1
 done
-addr=$(sed -n 's/^listening on //p' "$work/demo.out")
-[ -n "$addr" ] || { echo "view-screenshot: the demo did not start" >&2; exit 1; }
+addr=$(sed -n 's/^view listening on //p' "$work/explore.err")
+grep -q 'view stays up' "$work/explore.err" && [ -n "$addr" ] ||
+    { echo "view-screenshot: the exploration did not start or end" >&2; cat "$work/explore.err" >&2; exit 1; }
 
 chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run \
     --disable-background-networking --disable-component-update --disable-sync \

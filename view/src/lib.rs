@@ -24,4 +24,4 @@ pub use hub::{ViewHub, DEFAULT_MAX_VIEWERS};
 pub use map_signal::{map_signal_name, map_signal_robot, Cell, MapPicture};
 pub use pacer::{FramePacer, DEFAULT_FPS};
 pub use scene_view::{ObstacleView, SceneView, ShapeView};
-pub use serve::serve;
+pub use serve::{serve, FRAME_WAIT};

@@ -5,7 +5,7 @@
 //! | `GET /` | the page (embedded; no build step) |
 //! | `GET /view.js` | its script |
 //! | `GET /scene.json` | the scene ([`crate::SceneView`]) |
-//! | `GET /frame.json` | the latest frame |
+//! | `GET /frame.json` | a fresh frame: the request counts as a viewer for up to [`FRAME_WAIT`], so that a publisher that builds frames only for viewers makes one; 204 if none comes and none was ever made |
 //! | `GET /stream` | server-sent events, one `data:` line of frame JSON per event; 503 past the viewer cap |
 //! | `GET /map/{robot}` | the robot's map picture, the bytes of its map signal |
 //! | `POST /control` | a [`crate::ReplayControl`] as JSON, for a replay driver |
@@ -88,7 +88,15 @@ async fn scene(State(s): State<AppState>) -> Response {
     typed("application/json", s.hub.scene_json().to_string())
 }
 
+/// Longest `GET /frame.json` waits for a publisher to make a frame for it.
+pub const FRAME_WAIT: std::time::Duration = std::time::Duration::from_millis(500);
+
 async fn frame(State(s): State<AppState>) -> Response {
+    if let Some(_slot) = s.hub.join() {
+        let mut frames = s.hub.subscribe();
+        frames.mark_unchanged();
+        let _ = tokio::time::timeout(FRAME_WAIT, frames.changed()).await;
+    }
     let latest = s.hub.latest();
     if latest.seq == 0 {
         return (StatusCode::NO_CONTENT, "").into_response();
