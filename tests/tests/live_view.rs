@@ -145,3 +145,114 @@ fn map_signals_reach_the_page_and_stay_out_of_the_world() {
     simx.finish();
     server.stop().unwrap();
 }
+
+/// `POST /control` with `body`: the status code.
+fn post(view: SocketAddr, body: &str) -> u16 {
+    let mut s = TcpStream::connect(view).expect("view connects");
+    write!(
+        s,
+        "POST /control HTTP/1.1\r\nHost: view\r\nConnection: close\r\ncontent-type: application/json\r\ncontent-length: {}\r\n\r\n{body}",
+        body.len()
+    )
+    .unwrap();
+    let mut all = String::new();
+    s.read_to_string(&mut all).unwrap();
+    all[9..12].parse().expect("a status")
+}
+
+/// The latest frame, polled until `ready` holds (for at most 10 s).
+fn frame_when(view: SocketAddr, ready: impl Fn(&serde_json::Value) -> bool) -> serde_json::Value {
+    let give_up = std::time::Instant::now() + Duration::from_secs(10);
+    loop {
+        let (status, body) = get(view, "/frame.json");
+        if status == 200 {
+            let frame: serde_json::Value = serde_json::from_slice(&body).unwrap();
+            if ready(&frame) || std::time::Instant::now() > give_up {
+                return frame;
+            }
+        }
+        assert!(std::time::Instant::now() < give_up, "no frame");
+    }
+}
+
+/// A record of `steps` lockstep steps with the Hokuyo on.
+fn record(path: &std::path::Path, steps: u64) {
+    let server = spawn_with("thesis_room", |c| c.sim.record = Some(path.to_path_buf()));
+    let mut simx = connect(&server, "recorder");
+    assert!(simx.synchronous(true).is_ok());
+    assert!(simx
+        .set_integer_signal("handle_xy_sensor", 2, OpMode::OneshotWait)
+        .is_ok());
+    assert!(simx.start_simulation(OpMode::OneshotWait).is_ok());
+    for _ in 0..steps {
+        assert!(simx.synchronous_trigger().is_ok());
+    }
+    simx.finish();
+    server.stop().unwrap();
+}
+
+#[test]
+fn a_record_plays_on_the_page_with_pause_step_and_speed() {
+    let dir = std::env::temp_dir().join(format!("simx-view-replay-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("run.rec");
+    record(&path, 200);
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .unwrap();
+    let scene = simx_server::record::Replayer::open(&path)
+        .unwrap()
+        .world()
+        .scene()
+        .clone();
+    let hub = simx_view::ViewHub::new(&scene);
+    let listener = rt
+        .block_on(tokio::net::TcpListener::bind("127.0.0.1:0"))
+        .unwrap();
+    let view = listener.local_addr().unwrap();
+    let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
+    let (done_tx, done_rx) = std::sync::mpsc::channel();
+    rt.spawn(simx_view::serve(
+        listener,
+        hub.clone(),
+        std::future::pending(),
+    ));
+    let replay = rt.spawn(async move {
+        let report = move |o: &simx_server::record::ReplayOutcome| done_tx.send(o.clone()).unwrap();
+        let stop = async {
+            let _ = stop_rx.await;
+        };
+        simx_server::view::replay_in_view(&path, hub, None, 1.0, report, stop).await
+    });
+    // Its first frame: the replay has taken the controls.
+    frame_when(view, |_| true);
+    assert_eq!(post(view, r#"{"command":"pause"}"#), 202);
+    let paused = frame_when(view, |f| f["replay"]["paused"] == true);
+    let at = paused["step"].as_u64().unwrap();
+    assert!(at < 200, "paused at {at}");
+    assert_eq!(post(view, r#"{"command":"step"}"#), 202);
+    let stepped = frame_when(view, |f| f["step"].as_u64() != Some(at));
+    assert_eq!(stepped["step"].as_u64(), Some(at + 1));
+    assert!(stepped["robots"][0]["scan"]["hits"]
+        .as_array()
+        .is_some_and(|h| !h.is_empty()));
+    assert_eq!(post(view, r#"{"command":"speed","value":1000}"#), 202);
+    assert_eq!(post(view, r#"{"command":"resume"}"#), 202);
+    let outcome = done_rx
+        .recv_timeout(Duration::from_secs(20))
+        .expect("the replay ends");
+    assert_eq!(
+        outcome,
+        simx_server::record::ReplayOutcome::Ok { steps: 200 }
+    );
+    let last = frame_when(view, |f| f["step"].as_u64() == Some(200));
+    assert_eq!(last["pacing"], "replay ended");
+    stop_tx.send(()).unwrap();
+    let result = rt.block_on(replay).unwrap().unwrap();
+    assert_eq!(
+        result,
+        Some(simx_server::record::ReplayOutcome::Ok { steps: 200 })
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
