@@ -10,6 +10,7 @@ use std::time::Duration;
 
 use simx_client::OpMode;
 use simx_explorer::explore::{explore, ExploreConfig};
+use simx_server::record::ReplayOutcome;
 use simx_tests::{connect, spawn_with};
 use simx_view::{map_signal_name, Cell, MapPicture};
 
@@ -191,12 +192,17 @@ fn record(path: &std::path::Path, steps: u64) {
     server.stop().unwrap();
 }
 
-#[test]
-fn a_record_plays_on_the_page_with_pause_step_and_speed() {
-    let dir = std::env::temp_dir().join(format!("simx-view-replay-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("run.rec");
-    record(&path, 200);
+type Replaying = (
+    tokio::runtime::Runtime,
+    SocketAddr,
+    tokio::sync::oneshot::Sender<()>,
+    std::sync::mpsc::Receiver<ReplayOutcome>,
+    tokio::task::JoinHandle<simx_server::Result<Option<ReplayOutcome>>>,
+);
+
+/// The record at `path` replaying on a page: the runtime, the view's
+/// address, a stop, where the outcome is reported, and the replay's task.
+fn start_replay(path: std::path::PathBuf) -> Replaying {
     let rt = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()
@@ -219,12 +225,22 @@ fn a_record_plays_on_the_page_with_pause_step_and_speed() {
         std::future::pending(),
     ));
     let replay = rt.spawn(async move {
-        let report = move |o: &simx_server::record::ReplayOutcome| done_tx.send(o.clone()).unwrap();
+        let report = move |o: &ReplayOutcome| done_tx.send(o.clone()).unwrap();
         let stop = async {
             let _ = stop_rx.await;
         };
         simx_server::view::replay_in_view(&path, hub, None, 1.0, report, stop).await
     });
+    (rt, view, stop_tx, done_rx, replay)
+}
+
+#[test]
+fn a_record_plays_on_the_page_with_pause_step_and_speed() {
+    let dir = std::env::temp_dir().join(format!("simx-view-replay-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("run.rec");
+    record(&path, 200);
+    let (rt, view, stop_tx, done_rx, replay) = start_replay(path);
     // Its first frame: the replay has taken the controls.
     frame_when(view, |_| true);
     assert_eq!(post(view, r#"{"command":"pause"}"#), 202);
@@ -242,17 +258,11 @@ fn a_record_plays_on_the_page_with_pause_step_and_speed() {
     let outcome = done_rx
         .recv_timeout(Duration::from_secs(20))
         .expect("the replay ends");
-    assert_eq!(
-        outcome,
-        simx_server::record::ReplayOutcome::Ok { steps: 200 }
-    );
+    assert_eq!(outcome, ReplayOutcome::Ok { steps: 200 });
     let last = frame_when(view, |f| f["step"].as_u64() == Some(200));
     assert_eq!(last["pacing"], "replay ended");
     stop_tx.send(()).unwrap();
     let result = rt.block_on(replay).unwrap().unwrap();
-    assert_eq!(
-        result,
-        Some(simx_server::record::ReplayOutcome::Ok { steps: 200 })
-    );
+    assert_eq!(result, Some(ReplayOutcome::Ok { steps: 200 }));
     std::fs::remove_dir_all(&dir).unwrap();
 }

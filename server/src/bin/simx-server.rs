@@ -169,19 +169,20 @@ fn parse_args() -> Args {
     }
 }
 
-fn run(args: Args) -> anyhow::Result<()> {
+/// Log to stderr, filtered by `RUST_LOG` (default: info).
+fn init_tracing() {
     tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()),
         )
         .with_writer(std::io::stderr)
         .init();
+}
+
+fn run(args: Args) -> anyhow::Result<()> {
+    init_tracing();
     if let Some(file) = &args.replay {
-        return match args.view {
-            Some(at) => view_replay(file, at, args.mcap.as_deref()),
-            None if args.mcap.is_some() => anyhow::bail!("--mcap with --replay needs --view"),
-            None => replay_record(file),
-        };
+        return replay_command(file, args.view, args.mcap.as_deref());
     }
     let scene = Arc::new(simx_scenes::load(&args.scene)?);
     let mut config = ServerConfig::new(scene.clone());
@@ -200,7 +201,6 @@ fn run(args: Args) -> anyhow::Result<()> {
     config.sim.sync_clients = args.sync_clients;
     config.sim.record = args.record;
     config.sim.mcap = args.mcap;
-    let view_at = args.view;
     let rt = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()?;
@@ -216,10 +216,7 @@ fn run(args: Args) -> anyhow::Result<()> {
             ListenerPort::On(port) => Some(listen(&bind, port).await?),
             ListenerPort::Off => None,
         };
-        let view = match view_at {
-            Some(at) => Some(listen_view(at, &mut config).await?),
-            None => None,
-        };
+        let view = listen_view(args.view, &mut config).await?;
         // Every line in one write, once every listener is bound: a reader
         // that takes the first line and closes the pipe does not make the
         // others fail.
@@ -236,9 +233,7 @@ fn run(args: Args) -> anyhow::Result<()> {
         print!("{lines}");
         std::io::Write::flush(&mut std::io::stdout())?;
         let stop = StopOnce::watch();
-        if let Some((listener, hub)) = view {
-            tokio::spawn(simx_view::serve(listener, hub, stop.wait()));
-        }
+        view.map(|(listener, hub)| tokio::spawn(simx_view::serve(listener, hub, stop.wait())));
         simx_server::serve(native, legacy, zmq, config, stop.wait()).await?;
         anyhow::Ok(())
     })
@@ -248,6 +243,19 @@ async fn listen(bind: &str, port: u16) -> anyhow::Result<tokio::net::TcpListener
     tokio::net::TcpListener::bind((bind, port))
         .await
         .with_context(|| format!("cannot listen on {bind}:{port}"))
+}
+
+/// `--replay FILE`, headless or on the page (`--view`, with `--mcap` if given).
+fn replay_command(
+    file: &std::path::Path,
+    view: Option<std::net::SocketAddr>,
+    mcap: Option<&std::path::Path>,
+) -> anyhow::Result<()> {
+    match view {
+        Some(at) => view_replay(file, at, mcap),
+        None if mcap.is_some() => anyhow::bail!("--mcap with --replay needs --view"),
+        None => replay_record(file),
+    }
 }
 
 /// `--replay FILE`: report the outcome; exit 1 at a divergence.
@@ -321,17 +329,18 @@ impl StopOnce {
     }
 }
 
-/// `--view`: its listener, and the hub the simulation feeds.
+/// `--view`: its listener, and the hub the simulation feeds; `None` without `--view`.
 async fn listen_view(
-    at: std::net::SocketAddr,
+    at: Option<std::net::SocketAddr>,
     config: &mut ServerConfig,
-) -> anyhow::Result<(tokio::net::TcpListener, simx_view::ViewHub)> {
+) -> anyhow::Result<Option<(tokio::net::TcpListener, simx_view::ViewHub)>> {
+    let Some(at) = at else { return Ok(None) };
     let listener = tokio::net::TcpListener::bind(at)
         .await
         .with_context(|| format!("cannot listen on {at} for the view"))?;
     let hub = simx_view::ViewHub::new(&config.sim.scene);
     config.sim.view = Some(hub.clone());
-    Ok((listener, hub))
+    Ok(Some((listener, hub)))
 }
 
 /// `--replay FILE --view ADDR:PORT`: the record plays on the page until

@@ -28,6 +28,15 @@ struct Playback {
 }
 
 impl Playback {
+    fn new(speed: f64) -> Playback {
+        Playback {
+            paused: false,
+            speed,
+            since: (Instant::now(), 0),
+            outcome: None,
+        }
+    }
+
     /// Steps due by `now` at the current speed, counted from `since`.
     fn due(&self, now: Instant, dt: f64) -> u64 {
         let (start, base) = self.since;
@@ -68,12 +77,7 @@ pub async fn replay_in_view(
         .take_controls()
         .ok_or_else(|| Error::NotAllowed("the view's controls are already taken".into()))?;
     let mut tap = ViewTap::new(Some(hub), mcap, replayer.world().scene())?;
-    let mut play = Playback {
-        paused: false,
-        speed,
-        since: (Instant::now(), 0),
-        outcome: None,
-    };
+    let mut play = Playback::new(speed);
     let mut report = Some(report);
     tokio::pin!(stop);
     loop {
