@@ -53,6 +53,11 @@ pub struct Args {
     /// and each explorer's map, target, path and roadmap.
     #[arg(long, value_name = "ADDR:PORT", conflicts_with = "connect")]
     pub view: Option<std::net::SocketAddr>,
+    /// Send the map picture (map, target, path, roadmap) to the server's
+    /// live view even without --view or --mcap: for `--connect` to a
+    /// `simx-server --view`. (It never changes a digest.)
+    #[arg(long)]
+    pub show_map: bool,
     /// After the exploration, keep serving the view until killed (Ctrl-C, SIGTERM).
     #[arg(long, requires = "view", conflicts_with = "mcap")]
     pub hold: bool,

@@ -151,7 +151,7 @@ fn config(a: &Args, scene: &Scene, robot: &str, k: usize, spec: GridSpec) -> Exp
     cfg.max_sim_time = a.max_sim_time;
     cfg.grid = spec;
     cfg.truth = ground_truth(scene, robot, spec);
-    cfg.publish_map = a.view.is_some() || a.mcap.is_some();
+    cfg.publish_map = a.view.is_some() || a.mcap.is_some() || a.show_map;
     if a.plots {
         cfg.plot_dir = Some(if a.robots > 1 {
             a.out.join(robot.replace('#', "_"))
