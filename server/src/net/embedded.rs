@@ -68,7 +68,8 @@ impl EmbeddedServer {
                         let _ = stop.send(());
                     }
                     if let Some(task) = view_task {
-                        let _ = task.await;
+                        // Open pages are told to stop at once; a stranger's half-sent request is not waited for long.
+                        let _ = tokio::time::timeout(VIEW_SHUTDOWN, task).await;
                     }
                     served
                 })
@@ -135,6 +136,9 @@ fn view_listener(
         .clone();
     Ok((listener, hub))
 }
+
+/// Longest a stopping embedded server waits for its view's connections to close.
+const VIEW_SHUTDOWN: std::time::Duration = std::time::Duration::from_secs(2);
 
 type ViewTask = tokio::task::JoinHandle<std::result::Result<(), simx_view::ViewError>>;
 
