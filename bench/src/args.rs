@@ -36,6 +36,9 @@ pub enum Bench {
     /// each), R times per kind, while another client pings: how long each
     /// takes, and how long the pinger waits at worst.
     Requests(RequestsArgs),
+    /// One V-REP legacy remote API client in lockstep over loopback: per
+    /// step a trigger, then a ping carrying the streamed pose and a scan.
+    Legacy(LegacyArgs),
 }
 
 /// `--scene`.
@@ -158,6 +161,23 @@ pub struct RequestsArgs {
     /// Requests timed per kind.
     #[arg(long, value_name = "R", default_value_t = 20, value_parser = at_least_one())]
     pub repeats: usize,
+}
+
+/// `simx-bench legacy`.
+#[derive(Debug, Args)]
+pub struct LegacyArgs {
+    #[command(flatten)]
+    pub scene: SceneArg,
+    /// Steps timed.
+    #[arg(long, value_name = "K", default_value_t = 20_000,
+          value_parser = clap::value_parser!(u64).range(1..))]
+    pub steps: u64,
+    #[command(flatten)]
+    pub seed: SeedArg,
+    /// How long the client polls for a reply before it sleeps,
+    /// microseconds [default: 100, or 0 on one core].
+    #[arg(long, value_name = "U")]
+    pub spin_us: Option<u64>,
 }
 
 /// A finite side of at least 4 m.

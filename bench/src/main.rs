@@ -5,6 +5,7 @@
 
 mod args;
 mod churn;
+mod legacy;
 mod lockstep;
 mod requests;
 mod signals;
@@ -38,6 +39,7 @@ fn run(bench: Bench) -> anyhow::Result<()> {
         Bench::Replay(a) => lockstep::replay_bench(&a)?,
         Bench::Signals(a) => signals::signals_bench(&a)?,
         Bench::Requests(a) => requests::requests_bench(&a)?,
+        Bench::Legacy(a) => legacy::legacy_bench(&a)?,
     };
     println!("{report}");
     Ok(())

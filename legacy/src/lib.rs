@@ -19,6 +19,8 @@
 //!   decodes. Requests the server has no call for are refused.
 //! - [`Session`]: one connection's state (streams, split transfers,
 //!   stepping mode) and the reference server's rules applied to it.
+//! - [`client`]: the client's side (message ids and packets out, replies
+//!   decoded in), for tests and benches that play a legacy client.
 //!
 //! The session produces the simx server's own [`simx_protocol::Request`]
 //! rather than a request type of its own: the listener then forwards it to
@@ -97,6 +99,7 @@
 //! cap large messages across connections, as the native listener does with
 //! its shared frame memory.
 
+pub mod client;
 pub mod command;
 pub mod error;
 pub mod header;

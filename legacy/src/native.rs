@@ -293,8 +293,16 @@ fn vision_pure(detection: bool, packets: &[Vec<f32>]) -> Vec<u8> {
     for p in packets {
         out.extend_from_slice(&(p.len() as i32).to_le_bytes());
     }
-    for x in packets.iter().flatten() {
-        out.extend_from_slice(&x.to_le_bytes());
+    // Sized once and filled in place: a scan is 1,385 values, and
+    // pushing them one by one cost more than the rest of the reply.
+    let mut at = out.len();
+    out.resize(at + 4 * values, 0);
+    for p in packets {
+        let slots = out[at..at + 4 * p.len()].chunks_exact_mut(4);
+        for (slot, x) in slots.zip(p) {
+            slot.copy_from_slice(&x.to_le_bytes());
+        }
+        at += 4 * p.len();
     }
     out
 }

@@ -17,10 +17,10 @@ use simx_protocol::Value;
 /// The two packets of one sensor from its `points` (sensor frame, metres)
 /// and the laser's `range` (metres): 15 values, then 2 + 4 per point.
 pub(super) fn vision_packets(points: &[[f64; 4]], range: f64) -> Value {
-    let depths: Vec<f64> = points.iter().map(|p| p[2] / range).collect();
-    let min = depths.iter().copied().fold(f64::INFINITY, f64::min);
-    let max = depths.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let mean = depths.iter().sum::<f64>() / depths.len().max(1) as f64;
+    let depths = || points.iter().map(|p| p[2] / range);
+    let min = depths().fold(f64::INFINITY, f64::min);
+    let max = depths().fold(f64::NEG_INFINITY, f64::max);
+    let mean = depths().sum::<f64>() / points.len().max(1) as f64;
     // Depth is the last of each five (intensity, red, green, blue, depth).
     let mut first = vec![0f32; 15];
     first[4] = min as f32;
@@ -30,7 +30,7 @@ pub(super) fn vision_packets(points: &[[f64; 4]], range: f64) -> Value {
     second.push(points.len() as f32);
     second.push(1.0);
     for p in points {
-        second.extend(p.iter().map(|v| *v as f32));
+        second.extend_from_slice(&p.map(|v| v as f32));
     }
     let detection = points.iter().any(|p| p[3] < range * 0.99998);
     Value::Vision {
