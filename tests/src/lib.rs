@@ -1,5 +1,7 @@
 //! Helpers for the integration tests: start a real server on a free loopback port.
 
+pub mod legacy;
+
 use std::sync::Arc;
 use std::time::Duration;
 

@@ -47,10 +47,13 @@ impl Sim {
     }
 
     /// Drop the synchronous clients that have not triggered within the
-    /// client time-out while others wait at the barrier.
+    /// client time-out while others wait at the barrier. Under V-REP's
+    /// rule (`SyncRule::Any`) a trigger never waits for another client,
+    /// so a silent one keeps nobody waiting and is not dropped.
     fn drop_stalled(&mut self) {
         let timeout = self.config.client_timeout;
-        if !self.clients.values().any(|c| c.pending.is_some()) {
+        let waiting = self.clients.values().any(|c| c.pending.is_some());
+        if !waiting || self.config.sync_rule == SyncRule::Any {
             return;
         }
         let stalled: Vec<u32> = self
