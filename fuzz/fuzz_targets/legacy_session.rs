@@ -13,7 +13,7 @@ use simx_legacy::{
     decode_message, encode_chunk, encode_packets, word, Block, CommandKey, MessageHeader, OpMode,
     PacketReader, Session, SessionConfig, OPTION_NO_MERGE,
 };
-use simx_protocol::{Call, CallResult, Reply, ReplyHeader, Value};
+use simx_protocol::{Call, CallResult, Reply, ReplyHeader, SignalKind, Value};
 
 /// Ids the thesis, the TRS toolbox and DQ send, and a few nobody serves.
 const IDS: [u16; 30] = [
@@ -109,9 +109,19 @@ fn result(u: &mut Unstructured<'_>, call: &Call) -> Result<CallResult> {
         Call::GetObjectPosition { .. } | Call::GetObjectOrientation { .. } => {
             Value::Vec3(u.arbitrary()?)
         }
-        Call::GetJointPosition { .. } | Call::GetFloatSignal { .. } => Value::Float(u.arbitrary()?),
-        Call::GetIntegerSignal { .. } => Value::Int(u.arbitrary()?),
-        Call::GetStringSignal { .. } => Value::Bytes(u.arbitrary()?),
+        Call::GetJointPosition { .. }
+        | Call::GetSignal {
+            kind: SignalKind::Float,
+            ..
+        } => Value::Float(u.arbitrary()?),
+        Call::GetSignal {
+            kind: SignalKind::Integer,
+            ..
+        } => Value::Int(u.arbitrary()?),
+        Call::GetSignal {
+            kind: SignalKind::String,
+            ..
+        } => Value::Bytes(u.arbitrary()?),
         Call::ReadVisionSensor { .. } => Value::Vision {
             detection: u.arbitrary()?,
             packets: vec![u.arbitrary()?, u.arbitrary()?],
