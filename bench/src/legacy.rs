@@ -110,6 +110,8 @@ struct Wire {
     codec: ClientCodec,
     buf: Vec<u8>,
     spin: Duration,
+    /// How long replies have been taking (a running mean).
+    wait_estimate: Duration,
 }
 
 impl Wire {
@@ -124,6 +126,7 @@ impl Wire {
             codec: ClientCodec::default(),
             buf: vec![0; 1 << 16],
             spin,
+            wait_estimate: Duration::ZERO,
         };
         w.call(&[])?;
         Ok(w)
@@ -133,8 +136,10 @@ impl Wire {
     fn call(&mut self, commands: &[ClientCommand<'_>]) -> anyhow::Result<ClientReply> {
         let id = self.codec.next_message_id();
         let bytes = self.codec.encode(commands);
+        let sent_at = Instant::now();
         self.send(&bytes)?;
         let reply = self.receive()?;
+        self.wait_estimate = (self.wait_estimate * 3 + sent_at.elapsed()) / 4;
         if reply.header.message_id != id {
             bail!(
                 "reply to message {} for message {id}",
@@ -159,8 +164,16 @@ impl Wire {
     }
 
     /// Read until a whole reply is in: polling for `spin`, then blocking.
+    /// As the native client does (`Simx::set_spin`), it spins only while
+    /// replies have been coming within the spin: on a loaded machine a
+    /// spinning client takes the core the server needs.
     fn receive(&mut self) -> anyhow::Result<ClientReply> {
-        let spin_until = Instant::now() + self.spin;
+        let spin = if self.wait_estimate < self.spin {
+            self.spin
+        } else {
+            Duration::ZERO
+        };
+        let spin_until = Instant::now() + spin;
         loop {
             let n = match self.stream.read(&mut self.buf) {
                 Ok(0) => bail!("the server closed the connection"),

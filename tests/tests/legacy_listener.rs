@@ -1,5 +1,5 @@
-//! The legacy listener against a real server on port 0: bytes built with
-//! `simx_legacy`'s encoder, replies decoded with its decoder; bad input,
+//! The legacy listener against a real server on port 0: bytes built and
+//! replies decoded with `simx_legacy::client`; bad input,
 //! lockstep of many legacy clients, and legacy beside native clients.
 
 use std::io::{Read, Write};
@@ -8,14 +8,12 @@ use std::sync::{Arc, Barrier};
 use std::time::Duration;
 
 use simx_client::{OpMode as NativeMode, ReturnCode};
+use simx_legacy::client::{ClientCodec, ClientCommand};
 use simx_legacy::ids::{
     GET_OBJECT_HANDLE, GET_OBJECT_POSITION, GET_STRING_SIGNAL, SET_JOINT_TARGET_VELOCITY,
     SET_STRING_SIGNAL, SIMULATION_CONTROL, SYNCHRONOUS_ENABLE, SYNCHRONOUS_TRIGGER,
 };
-use simx_legacy::{
-    decode_message, encode_packets, word, Block, MessageHeader, OpMode, PacketReader,
-    DEFAULT_PACKET_SIZE, SIMX_VERSION, STATUS_ERROR,
-};
+use simx_legacy::OpMode;
 use simx_server::{EmbeddedServer, Pacing, ServerConfig};
 
 /// The scene's time step, ms.
@@ -42,11 +40,10 @@ struct Answered {
     sim_time: i32,
 }
 
-/// A legacy client speaking bytes.
+/// A legacy client speaking bytes (`simx_legacy::client` encodes and decodes).
 struct Legacy {
     s: TcpStream,
-    next_id: i32,
-    reader: PacketReader,
+    codec: ClientCodec,
 }
 
 impl Legacy {
@@ -57,34 +54,18 @@ impl Legacy {
         s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
         let mut c = Legacy {
             s,
-            next_id: 0,
-            reader: PacketReader::new(64 << 20, i16::MAX as usize),
+            codec: ClientCodec::default(),
         };
         c.call(&[]);
         c
     }
 
     fn message(&mut self, commands: &[Cmd<'_>]) -> Vec<u8> {
-        let mut m = Vec::new();
-        MessageHeader {
-            version: SIMX_VERSION,
-            message_id: self.next_id,
-            ..MessageHeader::default()
-        }
-        .encode(&mut m);
-        self.next_id += 1;
-        for Cmd(id, mode, data, pure) in commands {
-            Block {
-                word: word(*id, *mode),
-                data,
-                pure,
-                delay_or_split: 0,
-                sim_time: 0,
-                status: 0,
-            }
-            .encode(&mut m);
-        }
-        encode_packets(&m, DEFAULT_PACKET_SIZE).unwrap()
+        let commands: Vec<ClientCommand<'_>> = commands
+            .iter()
+            .map(|Cmd(id, mode, data, pure)| ClientCommand::new(*id, *mode, data, pure))
+            .collect();
+        self.codec.encode(&commands)
     }
 
     fn send(&mut self, commands: &[Cmd<'_>]) {
@@ -98,17 +79,16 @@ impl Legacy {
             let n = self.s.read(&mut buf).expect("reads a reply");
             assert!(n > 0, "the server closed the connection");
             let mut input = &buf[..n];
-            if let Some(message) = self.reader.push(&mut input).expect("a well-formed reply") {
+            if let Some(reply) = self.codec.feed(&mut input).expect("a decodable reply") {
                 assert!(input.is_empty(), "one reply per message");
-                let decoded = decode_message(&message, 100_000).expect("a decodable reply");
-                return decoded
+                return reply
                     .commands
-                    .iter()
+                    .into_iter()
                     .map(|c| Answered {
-                        id: c.id(),
-                        ok: c.header.status & STATUS_ERROR == 0,
-                        pure: c.pure.to_vec(),
-                        sim_time: c.header.sim_time,
+                        id: c.id,
+                        ok: c.ok,
+                        pure: c.pure,
+                        sim_time: c.sim_time,
                     })
                     .collect();
             }
