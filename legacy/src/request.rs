@@ -3,8 +3,8 @@
 //! send (command data and pure data layouts: CoppeliaRobotics/remoteApi,
 //! extApi.c, one `simx*` function each; simExtRemoteApi simxCmd.cpp).
 //!
-//! Parsing knows nothing of the simx server; [`crate::native`] maps these
-//! requests onto its calls.
+//! Parsing knows nothing of the simx server; the private `native` module
+//! maps these requests onto its calls.
 
 use crate::command::{data_class, DataClass};
 use crate::header::i32_at;
