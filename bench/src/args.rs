@@ -175,9 +175,11 @@ pub struct LegacyArgs {
     #[command(flatten)]
     pub seed: SeedArg,
     /// How long the client polls for a reply before it sleeps,
-    /// microseconds [default: 100, or 0 on one core].
-    #[arg(long, value_name = "U")]
-    pub spin_us: Option<u64>,
+    /// microseconds (while replies come that fast). The C client never
+    /// polls (it sleeps 1 ms between looks), and on a loaded machine a
+    /// polling client takes the core the server needs.
+    #[arg(long, value_name = "U", default_value_t = 0)]
+    pub spin_us: u64,
 }
 
 /// A finite side of at least 4 m.

@@ -45,7 +45,7 @@ pub fn legacy_bench(a: &LegacyArgs) -> anyhow::Result<serde_json::Value> {
     config.sim.client_timeout = Duration::from_secs(30);
     let server = EmbeddedServer::start_with_legacy(config)?;
     let addr = server.legacy_addr().context("no legacy listener")?;
-    let spin = Duration::from_micros(a.spin_us.unwrap_or(default_spin_us()));
+    let spin = Duration::from_micros(a.spin_us);
     let mut client = Wire::connect(addr, spin)?;
     let handles = client.set_up()?;
     let mut rng = ChaCha8Rng::seed_from_u64(a.seed.seed);
@@ -61,15 +61,6 @@ pub fn legacy_bench(a: &LegacyArgs) -> anyhow::Result<serde_json::Value> {
     client.finish()?;
     server.stop()?;
     report(&scene.name, a.steps, elapsed, latencies)
-}
-
-/// Spin before sleeping on a reply, as the native client does: 100 µs,
-/// or none on one core.
-fn default_spin_us() -> u64 {
-    match std::thread::available_parallelism() {
-        Ok(n) if n.get() >= 2 => 100,
-        _ => 0,
-    }
 }
 
 fn report(
