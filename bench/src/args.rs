@@ -38,6 +38,9 @@ pub enum Bench {
     Requests(RequestsArgs),
     /// One ZMQ remote API client in stepping mode: per step `sim.step`, the pose, a Hokuyo read.
     Zmq(crate::zmq::ZmqArgs),
+    /// One V-REP legacy remote API client in lockstep over loopback: per
+    /// step a trigger, then a ping carrying the streamed pose and a scan.
+    Legacy(LegacyArgs),
 }
 
 /// `--scene`.
@@ -164,6 +167,25 @@ pub struct RequestsArgs {
     /// Requests timed per kind.
     #[arg(long, value_name = "R", default_value_t = 20, value_parser = at_least_one())]
     pub repeats: usize,
+}
+
+/// `simx-bench legacy`.
+#[derive(Debug, Args)]
+pub struct LegacyArgs {
+    #[command(flatten)]
+    pub scene: SceneArg,
+    /// Steps timed.
+    #[arg(long, value_name = "K", default_value_t = 20_000,
+          value_parser = clap::value_parser!(u64).range(1..))]
+    pub steps: u64,
+    #[command(flatten)]
+    pub seed: SeedArg,
+    /// How long the client polls for a reply before it sleeps,
+    /// microseconds (while replies come that fast). The C client never
+    /// polls (it sleeps 1 ms between looks), and on a loaded machine a
+    /// polling client takes the core the server needs.
+    #[arg(long, value_name = "U", default_value_t = 0)]
+    pub spin_us: u64,
 }
 
 /// A finite side of at least 4 m.

@@ -5,6 +5,7 @@
 
 mod args;
 mod churn;
+mod legacy;
 mod lockstep;
 mod requests;
 mod signals;
@@ -41,6 +42,7 @@ fn run(bench: Bench) -> anyhow::Result<()> {
         Bench::Signals(a) => signals::signals_bench(&a)?,
         Bench::Requests(a) => requests::requests_bench(&a)?,
         Bench::Zmq(a) => zmq::zmq_bench(&a)?,
+        Bench::Legacy(a) => legacy::legacy_bench(&a)?,
     };
     println!("{report}");
     Ok(())
