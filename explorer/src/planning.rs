@@ -260,6 +260,15 @@ impl Prm {
         }
     }
 
+    /// A roadmap with no nodes (what the pictures show for the other planners).
+    pub fn empty() -> Prm {
+        Prm {
+            nodes: Vec::new(),
+            edges: Vec::new(),
+            adjacency: Vec::new(),
+        }
+    }
+
     /// `findpath(prm, start, goal)`: `[start, nodes…, goal]`, `Ok(None)` when
     /// the roadmap does not connect them, an error for an invalid endpoint.
     pub fn find_path(

@@ -8,7 +8,9 @@
 use serde::Serialize;
 use simx_scenes::{GridSpec, GroundTruth, Scene};
 
-use crate::explore::{coverage, ground_truth, map_error, time_to, Exploration, FrontierRule};
+use crate::explore::{
+    coverage, ground_truth, map_error, time_to, Exploration, FrontierRule, PlannerChoice,
+};
 use crate::mapping::OccupancyGrid;
 
 /// The whole run: the merged map and the sums over the robots.
@@ -30,6 +32,8 @@ pub struct Summary {
     pub map_error: f64,
     /// Distance driven, all robots, metres.
     pub path_length_m: f64,
+    /// The pathfind stage's planner (`prm`, the thesis's, or another of chapter 4's).
+    pub planner: &'static str,
     /// Plans, all robots.
     pub plans: u64,
     /// Simulated over wall-clock time.
@@ -96,6 +100,8 @@ pub struct Run<'a> {
     pub seed: u64,
     /// The target rule.
     pub frontier: FrontierRule,
+    /// The pathfind stage's planner.
+    pub planner: PlannerChoice,
     /// The grid the maps are on.
     pub spec: GridSpec,
     /// Each robot's name and exploration, in rank order.
@@ -127,6 +133,7 @@ impl Summary {
             map_digest: hex(run.merged.digest()),
             map_error: map_error(run.merged, &truth),
             path_length_m: results.iter().map(|r| r.path_length_m).sum(),
+            planner: run.planner.as_str(),
             plans: results.iter().map(|r| r.plans).sum(),
             real_time_factor: sim_time / run.wall_time_s.max(1e-9),
             robots: run
@@ -242,6 +249,7 @@ mod tests {
             scene: &scene,
             seed: 3,
             frontier: FrontierRule::Grid,
+            planner: PlannerChoice::Dstar,
             spec,
             robots: &robots,
             merged: &merged,
@@ -262,6 +270,7 @@ mod tests {
                 "map_digest",
                 "map_error",
                 "path_length_m",
+                "planner",
                 "plans",
                 "real_time_factor",
                 "robots",

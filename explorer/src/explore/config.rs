@@ -2,6 +2,8 @@
 
 use simx_scenes::{GridSpec, GroundTruth};
 
+use super::grid_planner::PlannerChoice;
+
 /// How targets are chosen (`simx-explore --frontier`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum FrontierRule {
@@ -38,6 +40,8 @@ pub struct ExploreConfig {
     pub target_inflation: f64,
     /// Inflation of the copy the PRM plans on, metres (thesis 0.4).
     pub plan_inflation: f64,
+    /// The pathfind stage's planner (thesis: the PRM).
+    pub planner: PlannerChoice,
     /// PRM nodes (thesis 400).
     pub prm_nodes: usize,
     /// PRM connection distance, metres (thesis 1.5).
@@ -119,6 +123,7 @@ impl ExploreConfig {
             max_sim_time: 7200.0,
             target_inflation: 0.2,
             plan_inflation: 0.4,
+            planner: PlannerChoice::Prm,
             prm_nodes: 400,
             prm_connection_distance: 1.5,
             mesh_step: 0.08,

@@ -16,6 +16,7 @@
 mod config;
 mod drive;
 mod escape;
+mod grid_planner;
 mod picture;
 mod plan;
 mod plan_map;
@@ -40,6 +41,7 @@ use crate::mapping::OccupancyGrid;
 use crate::planning::thesis_mesh;
 
 pub use config::{ExploreConfig, FrontierRule};
+pub use grid_planner::{grid_path, planner_grid, prune, PlannerChoice};
 pub use report::{Exploration, FinishReason, Observer, StepView, TrajectoryPoint};
 pub use score::{coverage, ground_truth, map_error, time_to};
 pub use stage::StageName;

@@ -1,6 +1,8 @@
 //! The pathfind stage: a probabilistic roadmap on the planning map, and a
-//! path to the target (MATLAB's `robotics.PRM` and `findpath`).
+//! path to the target (MATLAB's `robotics.PRM` and `findpath`), or the
+//! path of another planner (`--planner`, `grid_planner.rs`).
 
+use rand_chacha::rand_core::RngCore;
 use simx_geometry::Vec2;
 
 use crate::error::Result;
@@ -8,6 +10,7 @@ use crate::mapping::OccupancyGrid;
 use crate::output::plot_plan;
 use crate::planning::Prm;
 
+use super::grid_planner::{grid_path, PlannerChoice};
 use super::plan_map::{block_peers, grid_plan_map};
 use super::report::FinishReason;
 use super::stage::{Route, Stage};
@@ -30,13 +33,23 @@ impl Explorer<'_> {
             Some(map) => map,
             None => self.fresh_plan_map(),
         };
-        let prm = Prm::build(
-            &plan_map,
-            self.cfg.prm_nodes,
-            self.cfg.prm_connection_distance,
-            &mut self.rng,
-        );
-        let found = prm.find_path(&plan_map, pos, target);
+        let (prm, found) = match self.cfg.planner {
+            PlannerChoice::Prm => {
+                let prm = Prm::build(
+                    &plan_map,
+                    self.cfg.prm_nodes,
+                    self.cfg.prm_connection_distance,
+                    &mut self.rng,
+                );
+                let found = prm.find_path(&plan_map, pos, target);
+                (prm, found)
+            }
+            other => {
+                let seed = self.rng.next_u64();
+                let found = grid_path(&plan_map, pos, target, other, seed);
+                (Prm::empty(), found)
+            }
+        };
         if let Some(dir) = &self.cfg.plot_dir {
             let path = found.as_ref().ok().and_then(|p| p.as_deref());
             plot_plan(dir, self.record.plans, &self.map, &prm, path, pos, target)?;

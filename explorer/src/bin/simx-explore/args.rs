@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use clap::Parser;
-use simx_explorer::explore::FrontierRule;
+use simx_explorer::explore::{FrontierRule, PlannerChoice};
 
 /// Explore a scene as the 2018 thesis does (scan, frontier, PRM path, drive;
 /// repeat), against an embedded server or a running simx-server.
@@ -39,6 +39,10 @@ pub struct Args {
     /// The thesis loop as written, or the fixed grid loop.
     #[arg(long, value_enum, default_value_t = FrontierRule::Thesis)]
     pub frontier: FrontierRule,
+    /// The pathfind stage's planner: the thesis's PRM, or another of its
+    /// chapter 4 (DXform, D*, a Voronoi roadmap, RRT, Bug2 on the map).
+    #[arg(long, value_enum, default_value_t = PlannerChoice::Prm)]
+    pub planner: PlannerChoice,
     /// Also write one plot of map, roadmap and path per plan.
     #[arg(long)]
     pub plots: bool,
@@ -102,6 +106,9 @@ mod tests {
         let a =
             Args::try_parse_from(["simx-explore", "--frontier", "grid", "--robots", "3"]).unwrap();
         assert_eq!((a.frontier, a.robots), (FrontierRule::Grid, 3));
+        assert_eq!(a.planner, PlannerChoice::Prm);
+        let a = Args::try_parse_from(["simx-explore", "--planner", "dstar"]).unwrap();
+        assert_eq!(a.planner, PlannerChoice::Dstar);
     }
 
     #[test]

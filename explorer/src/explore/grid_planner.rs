@@ -1,0 +1,190 @@
+//! The pathfind stage with the other planners of the thesis's chapter 4
+//! (`simx-explore --planner`): the planning map as a planner grid, a path
+//! from DXform, D*, the Voronoi roadmap, RRT or Bug2, then only the
+//! waypoints the drive needs.
+
+use simx_geometry::Vec2;
+use simx_planners::rrt::segment_free;
+use simx_planners::{plan_world, Grid, Metric, PlanError, Planner, RrtConfig};
+
+use crate::mapping::{Cell, OccupancyGrid};
+use crate::planning::PlanError as PrmError;
+
+/// Which planner the pathfind stage runs (`simx-explore --planner`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum PlannerChoice {
+    /// The thesis's probabilistic roadmap (MATLAB's `robotics.PRM`).
+    Prm,
+    /// The distance transform, 8-connected (Corke's `DXform`).
+    Dxform,
+    /// D*, planned on each planning map (Corke's `Dstar`).
+    Dstar,
+    /// A roadmap on the thinned free space, searched as a graph (the toolbox's Voronoi planner).
+    Voronoi,
+    /// A rapidly exploring random tree for the holonomic youBot, shortcut.
+    Rrt,
+    /// Bug2 on the planning map (Corke's `Bug2`).
+    Bug2,
+}
+
+impl PlannerChoice {
+    /// The planner's name, as `--planner` takes it and summaries give it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            PlannerChoice::Prm => "prm",
+            PlannerChoice::Dxform => "dxform",
+            PlannerChoice::Dstar => "dstar",
+            PlannerChoice::Voronoi => "voronoi",
+            PlannerChoice::Rrt => "rrt",
+            PlannerChoice::Bug2 => "bug2",
+        }
+    }
+}
+
+/// `map` as a planner grid: free cells are free; occupied and unknown ones
+/// are obstacles, as the PRM treats them.
+pub fn planner_grid(map: &OccupancyGrid) -> Grid {
+    let spec = map.spec;
+    let occupied = (0..spec.rows)
+        .flat_map(|r| (0..spec.cols).map(move |c| (c, r)))
+        .map(|(c, r)| map.get(c, r) != Cell::Free)
+        .collect();
+    Grid::new(spec.cols, spec.rows, occupied, spec.origin, spec.resolution)
+        .expect("an occupancy grid has cols × rows cells and a positive resolution")
+}
+
+/// A path from `start` to `goal` with `choice` (any planner but the PRM,
+/// which has its own roadmap), pruned to the waypoints the drive needs;
+/// `Ok(None)` when the planner finds none, an error (as the PRM's) for an
+/// endpoint that is not on a free cell. `seed` seeds RRT.
+pub fn grid_path(
+    map: &OccupancyGrid,
+    start: Vec2,
+    goal: Vec2,
+    choice: PlannerChoice,
+    seed: u64,
+) -> Result<Option<Vec<Vec2>>, PrmError> {
+    if map.check(start) != Some(Cell::Free) {
+        return Err(PrmError::InvalidStart);
+    }
+    if map.check(goal) != Some(Cell::Free) {
+        return Err(PrmError::InvalidGoal);
+    }
+    let grid = planner_grid(map);
+    let planner = match choice {
+        PlannerChoice::Prm | PlannerChoice::Dxform => Planner::DXform(Metric::Euclidean),
+        PlannerChoice::Dstar => Planner::Dstar,
+        PlannerChoice::Voronoi => Planner::Voronoi,
+        PlannerChoice::Rrt => Planner::Rrt {
+            config: RrtConfig {
+                max_nodes: 20_000,
+                ..RrtConfig::default()
+            },
+            seed,
+        },
+        PlannerChoice::Bug2 => Planner::Bug2 {
+            max_steps: 4 * grid.len(),
+        },
+    };
+    match plan_world(&grid, start, goal, planner) {
+        Ok(mut path) => {
+            // The grid planners give cell centres: drive from where the
+            // robot is to the target itself.
+            path[0] = start;
+            *path.last_mut().expect("a path has its two ends") = goal;
+            Ok(Some(prune(&grid, &path)))
+        }
+        Err(PlanError::NoPath | PlanError::Trapped) => Ok(None),
+        Err(PlanError::Occupied("start", ..)) => Err(PrmError::InvalidStart),
+        Err(_) => Err(PrmError::InvalidGoal),
+    }
+}
+
+/// The waypoints of `path` the drive needs: from each kept one, the
+/// farthest later one it sees along a free segment of `grid` (sampled every
+/// quarter cell, the planners' own test), so that a cell path becomes a few
+/// straight legs. The ends are kept.
+pub fn prune(grid: &Grid, path: &[Vec2]) -> Vec<Vec2> {
+    let mut kept = vec![path[0]];
+    let mut i = 0;
+    while i + 1 < path.len() {
+        let far = (i + 1..path.len())
+            .rev()
+            .find(|&j| j == i + 1 || segment_free(grid, path[i], path[j]))
+            .expect("the next waypoint is always a candidate");
+        kept.push(path[far]);
+        i = far;
+    }
+    kept
+}
+
+#[cfg(test)]
+mod tests {
+    use simx_scenes::GridSpec;
+
+    use super::*;
+
+    /// A 4 m × 3 m free room at 10 cells/m with a wall at x = 0 up to y = 0.5 m.
+    fn room() -> OccupancyGrid {
+        let spec = GridSpec {
+            origin: [-2.0, -1.5],
+            resolution: 10.0,
+            cols: 40,
+            rows: 30,
+        };
+        let mut map = OccupancyGrid::new(spec);
+        for r in 0..30 {
+            for c in 0..40 {
+                let wall = c == 20 && r < 20;
+                map.set_cell(c, r, if wall { Cell::Occupied } else { Cell::Free });
+            }
+        }
+        map
+    }
+
+    #[test]
+    fn every_planner_goes_round_the_wall_in_few_straight_legs() {
+        let map = room();
+        let (start, goal) = ([-1.5, -1.0], [1.5, -1.0]);
+        for choice in [
+            PlannerChoice::Dxform,
+            PlannerChoice::Dstar,
+            PlannerChoice::Voronoi,
+            PlannerChoice::Rrt,
+            PlannerChoice::Bug2,
+        ] {
+            let path = grid_path(&map, start, goal, choice, 7).unwrap().unwrap();
+            assert_eq!(
+                (path[0], *path.last().unwrap()),
+                (start, goal),
+                "{choice:?}"
+            );
+            assert!(path.len() <= 12, "{choice:?}: {} waypoints", path.len());
+            let grid = planner_grid(&map);
+            for leg in path.windows(2) {
+                assert!(segment_free(&grid, leg[0], leg[1]), "{choice:?}: {leg:?}");
+            }
+            let over_the_wall = path.iter().any(|p| p[1] > 0.5);
+            assert!(
+                over_the_wall,
+                "{choice:?} must pass above the wall: {path:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn endpoints_off_free_cells_are_errors_and_a_closed_goal_is_no_path() {
+        let mut map = room();
+        assert_eq!(
+            grid_path(&map, [0.05, -1.0], [1.5, -1.0], PlannerChoice::Dxform, 1),
+            Err(PrmError::InvalidStart)
+        );
+        for r in 0..30 {
+            map.set_cell(20, r, Cell::Occupied);
+        }
+        assert_eq!(
+            grid_path(&map, [-1.5, -1.0], [1.5, -1.0], PlannerChoice::Dstar, 1),
+            Ok(None)
+        );
+    }
+}
