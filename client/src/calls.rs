@@ -31,6 +31,13 @@ impl Simx {
         }
     }
 
+    fn float(&mut self, call: Call, mode: OpMode) -> (ReturnCode, f64) {
+        match self.call(call, mode) {
+            (rc, Some(Value::Float(v))) => (rc, v),
+            (rc, _) => (wrong_kind(rc, mode), 0.0),
+        }
+    }
+
     fn vec3(&mut self, call: Call, mode: OpMode) -> (ReturnCode, [f64; 3]) {
         match self.call(call, mode) {
             (rc, Some(Value::Vec3(v))) => (rc, v),
@@ -107,10 +114,7 @@ impl Simx {
     /// `[res, position] = simxGetJointPosition(id, joint, opmode)`: radians
     /// (a wheel's angle wraps to (−π, π]).
     pub fn get_joint_position(&mut self, joint: i32, mode: OpMode) -> (ReturnCode, f64) {
-        match self.call(Call::GetJointPosition { joint }, mode) {
-            (rc, Some(Value::Float(v))) => (rc, v),
-            (rc, _) => (wrong_kind(rc, mode), 0.0),
-        }
+        self.float(Call::GetJointPosition { joint }, mode)
     }
 
     /// `[res, linearVelocity, angularVelocity] = simxGetObjectVelocity(id, object, opmode)`:
@@ -133,10 +137,7 @@ impl Simx {
     /// wheel's actual speed, which follows its target within the youBot's
     /// acceleration limit; the arm and the Hokuyo joints hold still).
     pub fn get_joint_velocity(&mut self, joint: i32, mode: OpMode) -> (ReturnCode, f64) {
-        match self.call(Call::GetJointVelocity { joint }, mode) {
-            (rc, Some(Value::Float(v))) => (rc, v),
-            (rc, _) => (wrong_kind(rc, mode), 0.0),
-        }
+        self.float(Call::GetJointVelocity { joint }, mode)
     }
 
     /// `[res, detectionState, auxData, auxPacketInfo] = simxReadVisionSensor(id, sensor, opmode)`:

@@ -186,6 +186,19 @@ fn native_step(c: &mut Simx) -> u64 {
     c.get_in_message_info().expect("a reply header").step
 }
 
+/// A legacy and a native client, both synchronous, the simulation started;
+/// with the legacy command data of the youBot's world position.
+fn synchronous_pair(s: &EmbeddedServer) -> (LegacyClient, Simx, Vec<u8>) {
+    let mut legacy = LegacyClient::connect(s.legacy_addr().unwrap());
+    let mut native = simx_tests::connect(s, "native");
+    let robot = legacy.handle("youBot");
+    let position = [robot.to_le_bytes(), (-1i32).to_le_bytes()].concat();
+    legacy.synchronous();
+    assert_eq!(native.synchronous(true), ReturnCode::OK);
+    legacy.start_simulation();
+    (legacy, native, position)
+}
+
 /// With `--sync any`, a step runs on any synchronous client's trigger:
 /// the legacy client steps while the native one, synchronous too, sends
 /// nothing for longer than the client time-out (it is not dropped: under
@@ -195,13 +208,7 @@ fn native_step(c: &mut Simx) -> u64 {
 fn with_sync_any_a_legacy_or_a_native_trigger_steps_the_world_alone() {
     let timeout = Duration::from_millis(300);
     let s = server(None, SyncRule::Any, timeout);
-    let mut legacy = LegacyClient::connect(s.legacy_addr().unwrap());
-    let mut native = simx_tests::connect(&s, "native");
-    let robot = legacy.handle("youBot");
-    let position = [robot.to_le_bytes(), (-1i32).to_le_bytes()].concat();
-    legacy.synchronous();
-    assert_eq!(native.synchronous(true), ReturnCode::OK);
-    legacy.start_simulation();
+    let (mut legacy, mut native, position) = synchronous_pair(&s);
     let step_ms = 50;
     let mut steps = 0;
     // Past twice the time-out of silence from the native client.
@@ -227,13 +234,7 @@ fn with_sync_any_a_legacy_or_a_native_trigger_steps_the_world_alone() {
 #[test]
 fn with_sync_all_a_legacy_and_a_native_trigger_make_one_step() {
     let s = server(None, SyncRule::All, Duration::from_secs(5));
-    let mut legacy = LegacyClient::connect(s.legacy_addr().unwrap());
-    let mut native = simx_tests::connect(&s, "native");
-    let robot = legacy.handle("youBot");
-    let position = [robot.to_le_bytes(), (-1i32).to_le_bytes()].concat();
-    legacy.synchronous();
-    assert_eq!(native.synchronous(true), ReturnCode::OK);
-    legacy.start_simulation();
+    let (mut legacy, mut native, position) = synchronous_pair(&s);
     for k in 1..=5u64 {
         legacy.send(&[ClientCommand::new(
             SYNCHRONOUS_TRIGGER,
