@@ -128,14 +128,20 @@ def test_two_zmq_clients_in_lockstep(server):
     a.stopSimulation()
 
 
+def stepping_pair(server):
+    """Two clients in stepping mode, the simulation started by the second."""
+    stalled = server.client().require("sim")
+    going = server.client().require("sim")
+    stalled.setStepping(True)
+    going.setStepping(True)
+    going.startSimulation()
+    return stalled, going
+
+
 def test_a_stalled_stepping_client_is_dropped_after_the_client_timeout():
     server = Server(extra=["--client-timeout", "1"])
     try:
-        stalled = server.client().require("sim")
-        going = server.client().require("sim")
-        stalled.setStepping(True)
-        going.setStepping(True)
-        going.startSimulation()
+        stalled, going = stepping_pair(server)
         started = time.monotonic()
         going.step()  # waits for `stalled` until the server drops it
         waited = time.monotonic() - started
@@ -150,11 +156,7 @@ def test_a_stalled_stepping_client_is_dropped_after_the_client_timeout():
 def test_a_dropped_client_is_told_and_then_served_anew():
     server = Server(extra=["--client-timeout", "1"])
     try:
-        stalled = server.client().require("sim")
-        going = server.client().require("sim")
-        stalled.setStepping(True)
-        going.setStepping(True)
-        going.startSimulation()
+        stalled, going = stepping_pair(server)
         going.step()
         try:
             stalled.getSimulationTime()

@@ -210,6 +210,25 @@ mod tests {
     use super::*;
     use tokio::io::duplex;
 
+    /// A server task that accepts a peer and waits for one message, and
+    /// the client connected to it.
+    async fn receiving_server() -> (
+        tokio::task::JoinHandle<Result<Option<Vec<Vec<u8>>>>>,
+        ZmtpStream<tokio::io::DuplexStream>,
+    ) {
+        let (a, b) = duplex(1024);
+        let server = tokio::spawn(async move {
+            let mut s = ZmtpStream::accept(a, limits(), Timeouts::default())
+                .await
+                .unwrap();
+            s.recv().await
+        });
+        let client = ZmtpStream::connect(b, limits(), Timeouts::default())
+            .await
+            .unwrap();
+        (server, client)
+    }
+
     fn limits() -> ZmtpLimits {
         ZmtpLimits::default()
     }
@@ -254,16 +273,7 @@ mod tests {
 
     #[tokio::test(start_paused = true)]
     async fn half_a_message_times_out_but_an_idle_peer_does_not() {
-        let (a, b) = duplex(1024);
-        let server = tokio::spawn(async move {
-            let mut s = ZmtpStream::accept(a, limits(), Timeouts::default())
-                .await
-                .unwrap();
-            s.recv().await
-        });
-        let mut c = ZmtpStream::connect(b, limits(), Timeouts::default())
-            .await
-            .unwrap();
+        let (server, mut c) = receiving_server().await;
         tokio::time::sleep(Duration::from_secs(3600)).await;
         assert!(!server.is_finished(), "idle between messages is allowed");
         // The delimiter and the header of a 100-byte frame, then nothing.
@@ -276,16 +286,7 @@ mod tests {
 
     #[tokio::test]
     async fn a_close_in_the_middle_of_a_message_is_an_error() {
-        let (a, b) = duplex(1024);
-        let server = tokio::spawn(async move {
-            let mut s = ZmtpStream::accept(a, limits(), Timeouts::default())
-                .await
-                .unwrap();
-            s.recv().await
-        });
-        let mut c = ZmtpStream::connect(b, limits(), Timeouts::default())
-            .await
-            .unwrap();
+        let (server, mut c) = receiving_server().await;
         c.io.write_all(&[0x01, 0x00]).await.unwrap();
         drop(c);
         assert!(matches!(
