@@ -10,14 +10,18 @@ use simx_geometry::{angdiff, bearing, dist, Vec2};
 
 use crate::error::Result;
 
+use super::grid_planner::PlannerChoice;
 use super::stage::{Route, Stage, Sweep};
 use super::Explorer;
 
 impl Explorer<'_> {
     /// Waypoints left before the end of a path: the thesis stops two short
-    /// of it (MATLAB: `path_stage <= path_stages - 2`, 1-based).
+    /// of it (MATLAB: `path_stage <= path_stages - 2`, 1-based), at the last
+    /// roadmap node before the goal. The other planners' paths have no
+    /// roadmap nodes (and a straight one has no waypoint but its ends), so
+    /// they are followed to the goal.
     fn skip_last(&self) -> usize {
-        if self.cfg.follow_to_goal {
+        if self.cfg.follow_to_goal || self.cfg.planner != PlannerChoice::Prm {
             0
         } else {
             2
