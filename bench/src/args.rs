@@ -181,10 +181,12 @@ pub struct LegacyArgs {
     #[command(flatten)]
     pub seed: SeedArg,
     /// How long the client polls for a reply before it sleeps,
-    /// microseconds (while replies come that fast). The C client never
-    /// polls (it sleeps 1 ms between looks), and on a loaded machine a
-    /// polling client takes the core the server needs.
-    #[arg(long, value_name = "U", default_value_t = 0)]
+    /// microseconds (while replies come that fast; 0: always sleep), as
+    /// the native client does. On an idle machine a sleeping thread's
+    /// wake-up costs more than the server's answer; on a loaded one a
+    /// polling client takes the core the server needs. (The C client never
+    /// polls: it sleeps 1 ms between looks.)
+    #[arg(long, value_name = "U", default_value_t = 100)]
     pub spin_us: u64,
 }
 

@@ -28,6 +28,12 @@ pub struct ZmqArgs {
     #[arg(long, value_name = "N", default_value_t = 1,
           value_parser = clap::value_parser!(u8).range(1..=2))]
     pub sensors: u8,
+    /// How long the client polls for a reply before it sleeps on it,
+    /// microseconds (0: always sleep). Polling saves a thread's wake-up,
+    /// which on an idle machine costs more than the server's answer; on a
+    /// loaded one it takes the core the server needs.
+    #[arg(long, value_name = "U", default_value_t = 100)]
+    pub spin_us: u64,
 }
 
 /// Per-call latencies of one run, seconds.
@@ -48,6 +54,7 @@ pub fn zmq_bench(a: &ZmqArgs) -> anyhow::Result<serde_json::Value> {
     let addr = server.zmq_addr().context("the ZMQ listener is off")?;
     let uuid = format!("simx-bench-{}", std::process::id());
     let mut client = ReqClient::connect(addr, uuid, Duration::from_secs(30))?;
+    client.set_spin(Duration::from_micros(a.spin_us));
     let (robot, sensors) = prepare(&mut client, a.sensors)?;
     let mut samples = Samples::default();
     let (t0, cpu0) = (Instant::now(), process_cpu_s());

@@ -8,9 +8,9 @@
 //! only. Replies are read as that client reads them (`RemoteAPIClient.call`):
 //! `ret` is the list of return values, `err` an error.
 
-use std::io::{Read, Write};
+use std::io::{ErrorKind, Read, Write};
 use std::net::{TcpStream, ToSocketAddrs};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use crate::cbor::{decode, encode, CborLimits, Value};
 use crate::error::{Error, Result};
@@ -27,6 +27,8 @@ pub struct ReqClient {
     uuid: String,
     sent: u64,
     limits: CborLimits,
+    spin: Duration,
+    last_wait: Duration,
 }
 
 impl ReqClient {
@@ -49,11 +51,23 @@ impl ReqClient {
             uuid: uuid.into(),
             sent: 0,
             limits: CborLimits::default(),
+            spin: Duration::ZERO,
+            last_wait: Duration::ZERO,
         };
         match client.next_event()? {
             Event::Ready(_) => Ok(client),
             Event::Message(_) => Err(Error::Protocol("a message before READY".into())),
         }
+    }
+
+    /// Poll for a reply for up to `spin` before blocking on it (zero, the
+    /// default: always block). Polling saves the wake-up of a sleeping
+    /// thread, which on an idle machine costs more than the server's
+    /// answer; it is skipped after a reply that took longer than `spin`
+    /// (as `Simx::set_spin` does), since on a loaded machine a polling
+    /// client takes the core the server needs.
+    pub fn set_spin(&mut self, spin: Duration) {
+        self.spin = spin;
     }
 
     /// Call `func` (e.g. `sim.step`) with `args`: its return values, or
@@ -109,11 +123,47 @@ impl ReqClient {
             if let Some(event) = event {
                 return Ok(event);
             }
-            let n = self.stream.read(&mut self.read_buf)?;
+            let n = self.read_some()?;
             if n == 0 {
                 return Err(Error::Truncated("reply"));
             }
             self.input.extend_from_slice(&self.read_buf[..n]);
+        }
+    }
+}
+
+impl ReqClient {
+    /// Read what has come: polled for up to the spin while replies have
+    /// been coming within it, else blocking.
+    fn read_some(&mut self) -> Result<usize> {
+        let started = Instant::now();
+        if self.spin > Duration::ZERO && self.last_wait <= self.spin {
+            self.stream.set_nonblocking(true)?;
+            let polled = self.poll(started);
+            self.stream.set_nonblocking(false)?;
+            if let Some(n) = polled? {
+                self.last_wait = started.elapsed();
+                return Ok(n);
+            }
+        }
+        let n = self.stream.read(&mut self.read_buf)?;
+        self.last_wait = started.elapsed();
+        Ok(n)
+    }
+
+    /// Nonblocking reads until one gives bytes (`Some`) or the spin is over.
+    fn poll(&mut self, started: Instant) -> Result<Option<usize>> {
+        loop {
+            match self.stream.read(&mut self.read_buf) {
+                Ok(n) => return Ok(Some(n)),
+                Err(e) if e.kind() == ErrorKind::WouldBlock => {
+                    if started.elapsed() >= self.spin {
+                        return Ok(None);
+                    }
+                    std::hint::spin_loop();
+                }
+                Err(e) => return Err(e.into()),
+            }
         }
     }
 }
