@@ -102,12 +102,18 @@ def test_start_stop_start_is_a_fresh_world_and_stepping_again(sim):
     sim.stopSimulation()
 
 
+def stepping_pair(server):
+    """Two clients in stepping mode, the simulation started by the second."""
+    stalled = server.client().require("sim")
+    going = server.client().require("sim")
+    stalled.setStepping(True)
+    going.setStepping(True)
+    going.startSimulation()
+    return stalled, going
+
+
 def test_two_zmq_clients_in_lockstep(server):
-    a = server.client().require("sim")
-    b = server.client().require("sim")
-    a.setStepping(True)
-    b.setStepping(True)
-    a.startSimulation()
+    b, a = stepping_pair(server)
     seen = []
 
     def run(sim, tag):
@@ -126,16 +132,6 @@ def test_two_zmq_clients_in_lockstep(server):
         steps = [s for t, s in seen if t == tag]
         assert steps == list(range(1, K + 1)), (tag, steps)
     a.stopSimulation()
-
-
-def stepping_pair(server):
-    """Two clients in stepping mode, the simulation started by the second."""
-    stalled = server.client().require("sim")
-    going = server.client().require("sim")
-    stalled.setStepping(True)
-    going.setStepping(True)
-    going.startSimulation()
-    return stalled, going
 
 
 def test_a_stalled_stepping_client_is_dropped_after_the_client_timeout():
