@@ -39,6 +39,11 @@ pub(crate) fn record_on_this_thread(failure: &CallFailure) {
     LAST_ON_THIS_THREAD.with(|last| *last.borrow_mut() = Some(failure.clone()));
 }
 
+/// Forget the calling thread's latest failure (a call succeeded since).
+pub(crate) fn clear_on_this_thread() {
+    LAST_ON_THIS_THREAD.with(|last| *last.borrow_mut() = None);
+}
+
 /// The latest failure any [`Simx`](crate::Simx) call returned on this thread.
 pub fn last_failure_on_this_thread() -> Option<CallFailure> {
     LAST_ON_THIS_THREAD.with(|last| last.borrow().clone())

@@ -311,7 +311,12 @@ impl Simx {
     /// method wraps (the remApi function of each [`Call`] is
     /// [`remapi_name`]); for calls without a typed method.
     pub fn call(&mut self, call: Call, mode: OpMode) -> (ReturnCode, Option<Value>) {
-        self.link().call(call, mode)
+        let (rc, value) = self.link().call(call, mode);
+        if rc == ReturnCode::OK {
+            // A later failure that records no reason must not show this one's.
+            crate::failure::clear_on_this_thread();
+        }
+        (rc, value)
     }
 
     /// `simxPauseCommunication`: while paused, nothing is sent and calls

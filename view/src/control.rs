@@ -23,14 +23,20 @@ pub enum ReplayControl {
     Speed(f64),
 }
 
+/// The slowest replay speed accepted, times real time.
+pub const MIN_SPEED: f64 = 1e-3;
+/// The fastest replay speed accepted, times real time.
+pub const MAX_SPEED: f64 = 1e6;
+
 /// How many commands may wait for the driver.
 pub const CONTROL_QUEUE: usize = 64;
 
 impl ReplayControl {
-    /// Whether the command's values are usable (a speed finite and positive).
+    /// Whether the command's values are usable: a speed from
+    /// [`MIN_SPEED`] to [`MAX_SPEED`] times real time.
     pub fn is_valid(&self) -> bool {
         match *self {
-            ReplayControl::Speed(s) => s.is_finite() && s > 0.0,
+            ReplayControl::Speed(s) => (MIN_SPEED..=MAX_SPEED).contains(&s),
             _ => true,
         }
     }
@@ -48,6 +54,13 @@ mod tests {
             serde_json::from_str(r#"{"command":"speed","value":4}"#).unwrap();
         assert_eq!(speed, ReplayControl::Speed(4.0));
         assert!(!ReplayControl::Speed(0.0).is_valid());
+        assert!(
+            !ReplayControl::Speed(1e-300).is_valid() && !ReplayControl::Speed(1e300).is_valid()
+        );
+        assert!(
+            ReplayControl::Speed(MIN_SPEED).is_valid()
+                && ReplayControl::Speed(MAX_SPEED).is_valid()
+        );
         assert!(serde_json::from_str::<ReplayControl>(r#"{"command":"jump"}"#).is_err());
     }
 }

@@ -100,15 +100,20 @@ pub fn grid_path(
     }
 }
 
+/// How far ahead [`prune`] looks from a kept waypoint, in waypoints: it
+/// bounds the line tests on a long path (a Bug2 walk round a whole map) to
+/// this many per waypoint.
+const PRUNE_REACH: usize = 1000;
+
 /// The waypoints of `path` the drive needs: from each kept one, the
-/// farthest later one it sees along a free segment of `grid` (sampled every
-/// quarter cell, the planners' own test), so that a cell path becomes a few
-/// straight legs. The ends are kept.
+/// farthest later one (at most [`PRUNE_REACH`] on) it sees along a free
+/// segment of `grid` (sampled every quarter cell, the planners' own test),
+/// so that a cell path becomes a few straight legs. The ends are kept.
 pub fn prune(grid: &Grid, path: &[Vec2]) -> Vec<Vec2> {
     let mut kept = vec![path[0]];
     let mut i = 0;
     while i + 1 < path.len() {
-        let far = (i + 1..path.len())
+        let far = (i + 1..path.len().min(i + 1 + PRUNE_REACH))
             .rev()
             .find(|&j| j == i + 1 || segment_free(grid, path[i], path[j]))
             .expect("the next waypoint is always a candidate");

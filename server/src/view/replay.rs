@@ -41,7 +41,7 @@ impl Playback {
     fn due(&self, now: Instant, dt: f64) -> u64 {
         let (start, base) = self.since;
         let elapsed = now.saturating_duration_since(start).as_secs_f64();
-        base + (elapsed * self.speed / dt) as u64
+        base.saturating_add((elapsed * self.speed / dt) as u64)
     }
 
     fn apply(&mut self, control: ReplayControl, steps: u64) -> bool {
