@@ -15,12 +15,8 @@ def drive(sim, robot="/youBot", speed=-2.0):
         sim.setJointTargetVelocity(sim.getObject(f"{robot}/rollingJoint_{w}"), speed)
 
 
-def test_bootstrap(sim):
-    assert sim.getSimulationTimeStep() > 0
-    assert sim.getObject("/youBot") >= 0
-
-
-def test_youbot_driven_in_stepping_mode(sim):
+def drive_k_steps(sim):
+    """Start in stepping mode, drive the youBot for K steps; its handle and start position."""
     robot = sim.getObject("/youBot")
     start = sim.getObjectPosition(robot, -1)
     sim.setStepping(True)
@@ -28,6 +24,16 @@ def test_youbot_driven_in_stepping_mode(sim):
     drive(sim)
     for _ in range(K):
         sim.step()
+    return robot, start
+
+
+def test_bootstrap(sim):
+    assert sim.getSimulationTimeStep() > 0
+    assert sim.getObject("/youBot") >= 0
+
+
+def test_youbot_driven_in_stepping_mode(sim):
+    robot, start = drive_k_steps(sim)
     dt = sim.getSimulationTimeStep()
     assert math.isclose(sim.getSimulationTime(), K * dt, abs_tol=1e-9)
     end = sim.getObjectPosition(robot, -1)
@@ -84,13 +90,7 @@ def test_signals(sim):
 
 
 def test_start_stop_start_is_a_fresh_world_and_stepping_again(sim):
-    robot = sim.getObject("/youBot")
-    start = sim.getObjectPosition(robot, -1)
-    sim.setStepping(True)
-    sim.startSimulation()
-    drive(sim)
-    for _ in range(K):
-        sim.step()
+    robot, start = drive_k_steps(sim)
     assert sim.getObjectPosition(robot, -1) != start
     sim.stopSimulation()
     assert sim.setStepping(True) == 0, "a stop switches stepping off"

@@ -130,9 +130,7 @@ impl ReqClient {
             self.input.extend_from_slice(&self.read_buf[..n]);
         }
     }
-}
 
-impl ReqClient {
     /// Read what has come: polled for up to the spin while replies have
     /// been coming within it, else blocking.
     fn read_some(&mut self) -> Result<usize> {
