@@ -71,6 +71,32 @@ fn scan_change(grid: &Grid, path: &[Cell], side: usize) -> Vec<(Cell, f64)> {
     out
 }
 
+/// How much of the grid a change reaches: the states a replan expands, and
+/// the cells whose cost to the goal it changes, against a plan from scratch.
+fn report_change(planned: &Dstar, change: &[(Cell, f64)], start: Cell) {
+    let mut replanned = planned.clone();
+    replanned.modify_costs(change).unwrap();
+    let expanded = replanned.replan();
+    let (cols, rows) = planned.size();
+    let cells = (0..rows).flat_map(|r| (0..cols).map(move |c| (c, r)));
+    let moved = cells
+        .filter(|&cell| {
+            let (a, b) = (planned.cost_to_goal(cell), replanned.cost_to_goal(cell));
+            a != b && (a - b).abs() > 1e-9
+        })
+        .count();
+    eprintln!(
+        "replan: {} cells changed, {expanded} states expanded (from scratch {}), \
+         cost to goal changed on {moved} of {} cells ({:.1} %); start's {:.2} -> {:.2}",
+        change.len(),
+        planned.expanded(),
+        cols * rows,
+        100.0 * moved as f64 / (cols * rows) as f64,
+        planned.cost_to_goal(start),
+        replanned.cost_to_goal(start),
+    );
+}
+
 fn benches(c: &mut Criterion) {
     let (grid, goal, start) = house();
     c.bench_function("dxform plan+path trs_house", |b| {
@@ -90,6 +116,7 @@ fn benches(c: &mut Criterion) {
     planned.plan(goal).unwrap();
     let path = planned.path_from(start).unwrap();
     let change = scan_change(&grid, &path, 9);
+    report_change(&planned, &change, start);
     c.bench_function("dstar replan (to empty list) after a scan trs_house", |b| {
         b.iter_batched(
             || planned.clone(),

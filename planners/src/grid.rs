@@ -16,6 +16,10 @@ use crate::PlanError;
 /// A cell, `(col, row)`.
 pub type Cell = (usize, usize);
 
+/// The most cells a grid may have: every planner can number its cells
+/// with a `u32` (D*'s open list packs one into each entry).
+pub const MAX_CELLS: usize = u32::MAX as usize;
+
 /// An occupancy grid: `true` = occupied (or unknown, if the caller plans
 /// only through known free space), `false` = free.
 #[derive(Debug, Clone, PartialEq)]
@@ -53,7 +57,8 @@ impl Grid {
         }
         let expected = cols
             .checked_mul(rows)
-            .ok_or(PlanError::BadGrid("too many cells"))?;
+            .filter(|n| *n <= MAX_CELLS)
+            .ok_or(PlanError::BadGrid("more than 2³² cells"))?;
         if occupied.len() != expected {
             return Err(PlanError::SizeMismatch {
                 cols,
@@ -264,6 +269,11 @@ mod tests {
         assert!(Grid::from_cells(0, 3, vec![]).is_err());
         assert!(Grid::new(1, 1, vec![false], [0.0, 0.0], 0.0).is_err());
         assert!(Grid::new(1, 1, vec![false], [f64::INFINITY, 0.0], 1.0).is_err());
+        // Refused before the cells are looked at: no 4 GiB slice needed.
+        assert!(matches!(
+            Grid::from_cells(MAX_CELLS / 2 + 1, 2, vec![]),
+            Err(PlanError::BadGrid(_))
+        ));
     }
 
     #[test]

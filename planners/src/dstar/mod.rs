@@ -5,15 +5,17 @@
 //! 10⁻⁶, and `modify_cost`, which re-inserts a changed closed cell with its
 //! parent's cost plus the new arc (the Python port's fix of `Dstar.m`).
 //!
-//! The open list is a binary heap ordered by `(k, cell index)` with stale
+//! The open list ([`open_list`]) is ordered by `(k, cell index)` with stale
 //! entries skipped, where the toolbox scans a list (MATLAB) or keeps a heap
 //! whose ties fall in no defined order (Python): costs are the toolbox's,
 //! and among equally cheap paths the one chosen may differ.
 
-use std::collections::BinaryHeap;
+mod open_list;
 
-use crate::dxform::{Entry, ROOT2};
-use crate::grid::{Cell, Grid};
+use open_list::OpenList;
+
+use crate::dxform::ROOT2;
+use crate::grid::{Cell, Grid, MAX_CELLS};
 use crate::PlanError;
 
 /// The toolbox's comparison tolerance.
@@ -60,7 +62,7 @@ pub struct Dstar {
     tag: Vec<Tag>,
     parent: Vec<usize>,
     version: Vec<u32>,
-    open: BinaryHeap<(Entry, u32)>,
+    open: OpenList,
     goal: Option<usize>,
     expanded: usize,
 }
@@ -80,7 +82,11 @@ impl Dstar {
     /// A planner on a cost map (row-major, row 0 at the bottom): every cost
     /// must be positive (∞ for an obstacle).
     pub fn from_costs(cols: usize, rows: usize, cost: Vec<f64>) -> Result<Dstar, PlanError> {
-        if cols == 0 || rows == 0 || cols.checked_mul(rows) != Some(cost.len()) {
+        if cols == 0
+            || rows == 0
+            || cols.checked_mul(rows) != Some(cost.len())
+            || cost.len() > MAX_CELLS
+        {
             return Err(PlanError::BadGrid(
                 "cost map size does not match cols × rows",
             ));
@@ -104,7 +110,7 @@ impl Dstar {
             tag: vec![Tag::New; n],
             parent: vec![NONE; n],
             version: vec![0; n],
-            open: BinaryHeap::new(),
+            open: OpenList::new(n),
             goal: None,
             expanded: 0,
         }
@@ -336,12 +342,12 @@ impl Dstar {
         self.h[x] = h_new;
         self.tag[x] = Tag::Open;
         self.version[x] = self.version[x].wrapping_add(1);
-        self.open.push((Entry(self.k[x], x), self.version[x]));
+        self.open.push(self.k[x], x, self.version[x]);
     }
 
     /// Drop stale heap entries; the smallest key, if any.
     fn min_key(&mut self) -> Option<f64> {
-        while let Some(&(Entry(k, x), v)) = self.open.peek() {
+        while let Some((k, x, v)) = self.open.peek() {
             if self.tag[x] == Tag::Open && self.version[x] == v {
                 return Some(k);
             }
@@ -353,7 +359,7 @@ impl Dstar {
     /// PROCESS_STATE; the smallest key left, `None` when the list is empty.
     fn process_state(&mut self) -> Option<f64> {
         self.min_key()?;
-        let (Entry(k_old, x), _) = self.open.pop()?;
+        let (k_old, x, _) = self.open.pop()?;
         self.tag[x] = Tag::Closed;
         self.expanded += 1;
         let mut around = [(0, false); 8];
