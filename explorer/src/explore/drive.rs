@@ -47,14 +47,16 @@ impl Explorer<'_> {
         bearing(self.pose.pos, waypoint) + FRAC_PI_2
     }
 
-    /// path_check: turn to the next waypoint, or scan at the end of the path.
-    pub(super) fn path_check(&mut self, route: Route) -> Stage {
-        if route.next + self.skip_last() < route.path.len() {
+    /// path_check: turn to the next waypoint, or scan at the end of the
+    /// path; either is a turn on the spot, which the turn guard checks.
+    pub(super) fn path_check(&mut self, route: Route, now: f64) -> Result<Stage> {
+        let turn = if route.next + self.skip_last() < route.path.len() {
             let heading = self.heading_to(route.path[route.next]);
             Stage::Rotate { route, heading }
         } else {
             Stage::Scan(Sweep::Start)
-        }
+        };
+        self.turn_guard(turn, now)
     }
 
     /// rotate: turn on the spot (the thesis keeps the last `forwBackVel`,

@@ -30,7 +30,7 @@ const MAX_ESCAPES: u32 = 3;
 /// the body, before its ramp).
 const ESCAPE_SPEED: f64 = 0.1;
 /// Backing away is done once the robot is this far from where it began, metres.
-const ESCAPE_DISTANCE: f64 = 0.12;
+pub(super) const ESCAPE_DISTANCE: f64 = 0.12;
 /// A direction that has not moved the robot 1 cm in this long (seconds) is
 /// blocked too: the next one is tried.
 const PROBE_TIME: f64 = 0.5;
@@ -59,6 +59,8 @@ const ESCAPE_PROBES: [Vec2; 5] = [
 pub(super) struct Escape {
     /// Where the robot began, world metres.
     start: Vec2,
+    /// How far to back away, metres.
+    distance: f64,
     /// World direction away from the nearest known obstacle.
     away: Option<Vec2>,
     /// The direction being tried (0: `away`, k: `ESCAPE_PROBES[k − 1]`),
@@ -69,9 +71,10 @@ pub(super) struct Escape {
 }
 
 impl Escape {
-    fn new(now: f64, pos: Vec2, away: Option<Vec2>) -> Escape {
+    pub(super) fn new(now: f64, pos: Vec2, away: Option<Vec2>, distance: f64) -> Escape {
         Escape {
             start: pos,
+            distance,
             away,
             probe: if away.is_some() { 0 } else { 1 },
             probe_since: now,
@@ -82,7 +85,7 @@ impl Escape {
     /// The world direction to move in now, or `None` when done (far enough
     /// away, or every direction tried).
     fn next_direction(&mut self, now: f64, pos: Vec2, yaw: f64) -> Option<Vec2> {
-        if dist(pos, self.start) >= ESCAPE_DISTANCE {
+        if dist(pos, self.start) >= self.distance {
             return None;
         }
         if now - self.probe_since >= PROBE_TIME {
@@ -182,7 +185,7 @@ impl Explorer<'_> {
             turn => turn,
         };
         self.stage = Stage::Escape {
-            escape: Escape::new(now, pos, away),
+            escape: Escape::new(now, pos, away, ESCAPE_DISTANCE),
             resume: Box::new(resume),
         };
         self.command.rot_vel = 0.0;
@@ -192,17 +195,22 @@ impl Explorer<'_> {
     /// Straight away from the nearest laser hit, teammate or known obstacle
     /// that can keep the robot from turning, if any.
     fn way_out(&mut self) -> Result<Option<Vec2>> {
+        let mut near = self.live_hits()?;
+        near.extend(self.team.positions(self.simx));
+        Ok(away_from_nearest(&self.map, &near, self.pose.pos))
+    }
+
+    /// This step's laser hits, world metres.
+    pub(super) fn live_hits(&mut self) -> Result<Vec<Vec2>> {
         let (p, e) = self.pose_reading()?;
         let trf = transform(p, e);
         let (pts, contacts) = youbot_hokuyo(self.simx, &self.handles, OpMode::Buffer, Some(&trf));
-        let mut near: Vec<Vec2> = pts
+        Ok(pts
             .iter()
             .zip(&contacts)
             .filter(|(_, hit)| **hit)
             .map(|(q, _)| [q[0], q[1]])
-            .collect();
-        near.extend(self.team.positions(self.simx));
-        Ok(away_from_nearest(&self.map, &near, self.pose.pos))
+            .collect())
     }
 }
 
@@ -233,7 +241,7 @@ mod tests {
     #[test]
     fn an_escape_tries_the_known_way_out_then_each_direction_until_one_moves() {
         let yaw = 0.0; // body −y (ahead) is world −y
-        let mut e = Escape::new(10.0, [0.0, 0.0], Some([1.0, 0.0]));
+        let mut e = Escape::new(10.0, [0.0, 0.0], Some([1.0, 0.0]), ESCAPE_DISTANCE);
         assert_eq!(e.next_direction(10.0, [0.0, 0.0], yaw), Some([1.0, 0.0]));
         // Not moved within PROBE_TIME: the next direction, ahead.
         let ahead = e
@@ -250,7 +258,7 @@ mod tests {
         );
 
         // Nothing known nearby: starts ahead; every direction blocked: gives up.
-        let mut e = Escape::new(0.0, [0.0, 0.0], None);
+        let mut e = Escape::new(0.0, [0.0, 0.0], None, ESCAPE_DISTANCE);
         let mut tries = 0;
         let mut t = 0.0;
         while e.next_direction(t, [0.0, 0.0], yaw).is_some() {

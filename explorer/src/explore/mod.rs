@@ -31,6 +31,7 @@ mod stage;
 mod stall;
 mod target;
 mod teammates;
+mod turn_guard;
 mod walls;
 
 use std::time::Instant;
@@ -260,7 +261,7 @@ impl<'a> Explorer<'a> {
                 Stage::Scan(sweep) => self.scan(sweep)?,
                 Stage::Target(wait) => self.target(wait, now),
                 Stage::Pathfind { target, chosen_on } => self.pathfind(target, chosen_on)?,
-                Stage::PathCheck(route) => self.path_check(route),
+                Stage::PathCheck(route) => self.path_check(route, now)?,
                 Stage::Rotate { route, heading } => self.rotate(route, heading)?,
                 Stage::Forward {
                     route,
