@@ -1,0 +1,78 @@
+#!/usr/bin/env python3
+"""The README's planner comparison from simx-sweep results.
+
+Reads every results-*.jsonl of the directories given (the results of
+sweep/sweeps/planners.toml, planners-multi.toml and planners-families.toml)
+and prints one Markdown table per frontier rule: a row per planner, a column
+per shipped scene and per generated family (gen:office:1..10 are one
+column), each cell the coverage range over its runs with, in brackets, the
+runs at coverage >= 0.97; then the contacts summed over the row, the mean
+simulated time and the mean distance driven.
+
+    python3 scripts/planner-table.py sweep/sweeps/planners-results \
+        sweep/sweeps/planners-multi-results sweep/sweeps/planners-families-results
+"""
+import collections
+import glob
+import json
+import statistics
+import sys
+
+PLANNERS = ["prm", "dxform", "dstar", "voronoi", "rrt", "bug2"]
+COLUMNS = ["thesis_room", "trs_house", "maze", "empty_room", "multi_robot",
+           "gen:office", "gen:maze", "gen:cluttered", "gen:spiral"]
+
+
+def column(scene):
+    """A generated scene's column is its family."""
+    return scene.rsplit(":", 1)[0] if scene.startswith("gen:") else scene
+
+
+def load(dirs):
+    runs = collections.defaultdict(list)
+    for d in dirs:
+        for path in sorted(glob.glob(f"{d}/results-*.jsonl")):
+            for line in open(path):
+                r = json.loads(line)
+                o = r["options"]
+                runs[(o["frontier"], o["planner"], column(o["scene"]))].append(r["summary"])
+    return runs
+
+
+def cell(summaries):
+    if not summaries:
+        return "–"
+    cov = [s["coverage"] for s in summaries]
+    lo, hi = f"{min(cov):.3f}", f"{max(cov):.3f}"
+    span = lo if lo == hi else f"{lo}–{hi}"
+    ok = sum(c >= 0.97 for c in cov)
+    return f"{span} ({ok}/{len(cov)})"
+
+
+def table(runs, frontier):
+    heads = " | ".join(f"`{c}`" for c in COLUMNS)
+    print(f"| `--frontier {frontier}` | {heads} | contacts | mean sim time, s | mean path, m |")
+    print("|---|" + "--:|" * (len(COLUMNS) + 3))
+    for p in PLANNERS:
+        row = [runs[(frontier, p, c)] for c in COLUMNS]
+        every = [s for r in row for s in r]
+        if not every:
+            continue
+        contacts = sum(s["collisions"] for s in every)
+        sim = statistics.mean(s["sim_time_s"] for s in every)
+        path = statistics.mean(s["path_length_m"] for s in every)
+        cells = " | ".join(cell(r) for r in row)
+        print(f"| {p} | {cells} | {contacts} | {sim:.0f} | {path:.1f} |")
+    print()
+
+
+def main():
+    if len(sys.argv) < 2:
+        sys.exit(__doc__)
+    runs = load(sys.argv[1:])
+    for frontier in ["grid", "thesis"]:
+        table(runs, frontier)
+
+
+if __name__ == "__main__":
+    main()
