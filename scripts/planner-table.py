@@ -7,7 +7,10 @@ and prints one Markdown table per frontier rule: a row per planner, a column
 per shipped scene and per generated family (gen:office:1..10 are one
 column), each cell the coverage range over its runs with, in brackets, the
 runs at coverage >= 0.97; then the contacts summed over the row, the mean
-simulated time and the mean distance driven.
+simulated time and the mean distance driven. A last table gives, per rule
+and planner over all its runs: runs at >= 0.97, median T90, mean path,
+plans, failed plans, planning time per plan (mean of the runs' means, and
+the largest) and contacts.
 
     python3 scripts/planner-table.py sweep/sweeps/planners-results \
         sweep/sweeps/planners-multi-results sweep/sweeps/planners-families-results
@@ -66,12 +69,40 @@ def table(runs, frontier):
     print()
 
 
+def median_or_dash(values):
+    values = [v for v in values if v is not None]
+    return f"{statistics.median(values):.0f}" if values else "–"
+
+
+def planning(runs):
+    print("| rule | planner | runs at ≥ 0.97 | median t90, s | mean path, m | plans | failed plans "
+          "| plan time, mean ms | plan time, max ms | contacts |")
+    print("|---|---|" + "--:|" * 8)
+    for frontier in ["grid", "thesis"]:
+        for p in PLANNERS:
+            every = [s for c in COLUMNS for s in runs[(frontier, p, c)]]
+            if not every:
+                continue
+            ok = sum(s["coverage"] >= 0.97 for s in every)
+            t90 = median_or_dash(s["t90_s"] for s in every)
+            path = statistics.mean(s["path_length_m"] for s in every)
+            plans = sum(s["plans"] for s in every)
+            failed = sum(s["plan_failures"] for s in every)
+            mean_ms = statistics.mean(s["plan_time_mean_ms"] for s in every)
+            max_ms = max(s["plan_time_max_ms"] for s in every)
+            contacts = sum(s["collisions"] for s in every)
+            print(f"| {frontier} | {p} | {ok}/{len(every)} | {t90} | {path:.1f} | {plans} | {failed} "
+                  f"| {mean_ms:.2f} | {max_ms:.1f} | {contacts} |")
+    print()
+
+
 def main():
     if len(sys.argv) < 2:
         sys.exit(__doc__)
     runs = load(sys.argv[1:])
     for frontier in ["grid", "thesis"]:
         table(runs, frontier)
+    planning(runs)
 
 
 if __name__ == "__main__":
