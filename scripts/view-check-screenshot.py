@@ -15,6 +15,8 @@ import sys
 import urllib.request
 import zlib
 
+import check_report
+
 ROBOT = (255, 140, 0)
 HIT = (255, 0, 0)
 OBSTACLES = ((110, 110, 110), (160, 120, 74), (90, 143, 191))  # wall, box, cylinder
@@ -84,10 +86,7 @@ def main():
         failures.append(f"map not partly filled: {unknown} unknown, {free} free pixels")
     print(f"view screenshot: robot at ({rx}, {ry}) {px[ry][rx]}, {len(hits)} hit pixels ({len(by_wall)} by walls), "
           f"{unknown} unknown and {free} free map pixels")
-    for f in failures:
-        print("FAIL:", f)
-    print(f"view-screenshot: {3 - len(failures)} passed, {len(failures)} failed")
-    sys.exit(1 if failures else 0)
+    check_report.finish("view-screenshot", failures, checks=3)
 
 
 if __name__ == "__main__":

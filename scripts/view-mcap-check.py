@@ -13,6 +13,8 @@ from collections import Counter
 
 from mcap.reader import make_reader
 
+import check_report
+
 
 def main():
     path, expected = sys.argv[1], json.loads(sys.argv[2])
@@ -35,10 +37,7 @@ def main():
     if stats is None or stats.message_count != sum(counts.values()):
         failures.append(f"summary statistics {stats} disagree with {sum(counts.values())} messages")
     print(f"mcap: {sum(counts.values())} messages on {len(counts)} topics, log time {span[0]}..{span[1]} ns")
-    for f in failures[:10]:
-        print("FAIL:", f)
-    print(f"view-mcap-check: {1 if not failures else 0} passed, {1 if failures else 0} failed")
-    sys.exit(1 if failures else 0)
+    check_report.finish("view-mcap-check", failures[:10], checks=1)
 
 
 if __name__ == "__main__":

@@ -18,6 +18,8 @@ from collections import Counter
 
 from mcap.reader import make_reader
 
+import check_report
+
 
 def main():
     path, summary = sys.argv[1], json.load(open(sys.argv[2]))
@@ -49,10 +51,7 @@ def main():
         failures.append(f"log time {start}..{end} s for a run of {steps} steps x {dt} s = {sim_time} s")
     print(f"mcap of an exploration: {sum(counts.values())} messages, {dict(counts)}, "
           f"log time {start}..{end} s; the run: {steps} steps x {dt:g} s = {sim_time:g} s")
-    for f in failures:
-        print("FAIL:", f)
-    print(f"view-mcap-explore: {1 if not failures else 0} passed, {1 if failures else 0} failed")
-    sys.exit(1 if failures else 0)
+    check_report.finish("view-mcap-explore", failures, checks=1)
 
 
 if __name__ == "__main__":
