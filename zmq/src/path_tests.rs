@@ -15,15 +15,7 @@ const PARTS: [&str; 4] = [
 fn scene() -> ObjectTree {
     let mut nodes = Vec::new();
     for (r, suffix) in ["", "#0", "#1"].iter().enumerate() {
-        let root = 10 * r as i32;
-        nodes.push(ObjectNode::model(root, format!("youBot{suffix}")));
-        for (k, part) in PARTS.iter().enumerate() {
-            nodes.push(ObjectNode::child(
-                root + 1 + k as i32,
-                format!("{part}{suffix}"),
-                root,
-            ));
-        }
+        nodes.extend(ObjectNode::youbot(10 * r as i32, suffix, &PARTS));
     }
     nodes.push(ObjectNode::root(30, "Wall1"));
     nodes.push(ObjectNode::root(31, "map"));

@@ -48,6 +48,21 @@ impl ObjectNode {
             ..ObjectNode::root(handle, name)
         }
     }
+
+    /// The unit tests' robot: the model `youBot{suffix}` at handle `root`,
+    /// then `parts` below it, each named `{part}{suffix}`, at `root + 1`, `root + 2`, ….
+    #[cfg(test)]
+    pub(crate) fn youbot(root: i32, suffix: &str, parts: &[&str]) -> Vec<ObjectNode> {
+        let mut nodes = vec![ObjectNode::model(root, format!("youBot{suffix}"))];
+        for (k, part) in parts.iter().enumerate() {
+            nodes.push(ObjectNode::child(
+                root + 1 + k as i32,
+                format!("{part}{suffix}"),
+                root,
+            ));
+        }
+        nodes
+    }
 }
 
 #[derive(Debug, Clone)]

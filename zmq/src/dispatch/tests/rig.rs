@@ -23,14 +23,7 @@ fn tree() -> ObjectTree {
     ];
     let mut nodes = Vec::new();
     for (root, suffix) in [(0, ""), (10, "#0")] {
-        nodes.push(ObjectNode::model(root, format!("youBot{suffix}")));
-        for (k, p) in parts.iter().enumerate() {
-            nodes.push(ObjectNode::child(
-                root + 1 + k as i32,
-                format!("{p}{suffix}"),
-                root,
-            ));
-        }
+        nodes.extend(ObjectNode::youbot(root, suffix, &parts));
     }
     nodes.push(ObjectNode::root(20, "Wall1"));
     ObjectTree::new(nodes).unwrap()
