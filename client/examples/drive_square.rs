@@ -16,11 +16,10 @@ use std::f64::consts::FRAC_PI_2;
 use std::io::Write;
 use std::time::Duration;
 
-use simx_client::trs::{
-    cleanup_vrep, vrchk, youbot_drive, youbot_hokuyo, youbot_hokuyo_init, youbot_init,
-    YoubotHandles,
-};
+use simx_client::trs::{cleanup_vrep, vrchk, youbot_drive, youbot_hokuyo, YoubotHandles};
 use simx_client::{angdiff, OpMode, Simx};
+
+mod common;
 
 /// Length of a side, metres.
 const SIDE: f64 = 1.0;
@@ -44,16 +43,7 @@ pub struct SquareRun {
 }
 
 fn main() -> std::process::ExitCode {
-    let addr = std::env::args()
-        .nth(1)
-        .unwrap_or_else(|| "127.0.0.1:19998".into());
-    match run(&addr, &mut std::io::stdout()) {
-        Ok(_) => std::process::ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("drive_square: {e}");
-            std::process::ExitCode::FAILURE
-        }
-    }
+    common::run_main("drive_square", run)
 }
 
 /// The robot's world pose (x, y, yaw) from the streams, read in buffer mode.
@@ -75,13 +65,7 @@ pub fn run(addr: &str, out: &mut dyn Write) -> Result<SquareRun, Box<dyn std::er
         writeln!(out, "expected failure: {e}")?;
     }
     vrchk(simx.synchronous(true), false, "simxSynchronous")?;
-    vrchk(
-        simx.start_simulation(OpMode::OneshotWait),
-        false,
-        "simxStartSimulation",
-    )?;
-    let h = youbot_init(&mut simx, "")?;
-    let mut h = youbot_hokuyo_init(&mut simx, h)?;
+    let mut h = common::start_youbot_with_hokuyo(&mut simx)?;
     // One step so that the streams (and the first scan) have values.
     vrchk(simx.synchronous_trigger(), false, "simxSynchronousTrigger")?;
     let first = pose(&mut simx, &h)?;

@@ -18,6 +18,8 @@ use std::time::Duration;
 use simx_client::trs::{vrchk, youbot_drive, youbot_init};
 use simx_client::{OpMode, Simx};
 
+mod common;
+
 /// Steps each client drives.
 pub const STEPS: usize = 40;
 
@@ -25,16 +27,7 @@ pub const STEPS: usize = 40;
 pub type Trace = Vec<(u64, u64)>;
 
 fn main() -> std::process::ExitCode {
-    let addr = std::env::args()
-        .nth(1)
-        .unwrap_or_else(|| "127.0.0.1:19998".into());
-    match run(&addr, &mut std::io::stdout()) {
-        Ok(_) => std::process::ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("lockstep_pair: {e}");
-            std::process::ExitCode::FAILURE
-        }
-    }
+    common::run_main("lockstep_pair", run)
 }
 
 /// Run both clients against the server at `addr` ("ip:port"), each on its

@@ -10,10 +10,10 @@
 use std::io::Write;
 use std::time::{Duration, Instant};
 
-use simx_client::trs::{
-    cleanup_vrep, vrchk, youbot_drive, youbot_hokuyo, youbot_hokuyo_init, youbot_init,
-};
+use simx_client::trs::{cleanup_vrep, vrchk, youbot_drive, youbot_hokuyo};
 use simx_client::{OpMode, Simx};
+
+mod common;
 
 /// What the loop saw.
 #[derive(Debug, Clone, PartialEq)]
@@ -31,16 +31,9 @@ pub struct StreamRun {
 }
 
 fn main() -> std::process::ExitCode {
-    let addr = std::env::args()
-        .nth(1)
-        .unwrap_or_else(|| "127.0.0.1:19998".into());
-    match run(&addr, Duration::from_secs(3), &mut std::io::stdout()) {
-        Ok(_) => std::process::ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("realtime_stream: {e}");
-            std::process::ExitCode::FAILURE
-        }
-    }
+    common::run_main("realtime_stream", |addr, out| {
+        run(addr, Duration::from_secs(3), out)
+    })
 }
 
 /// Drive slowly along a curve for `duration` of wall-clock time against
@@ -51,13 +44,7 @@ pub fn run(
     out: &mut dyn Write,
 ) -> Result<StreamRun, Box<dyn std::error::Error>> {
     let mut simx = Simx::start(addr, true, Duration::from_secs(5), "realtime_stream")?;
-    vrchk(
-        simx.start_simulation(OpMode::OneshotWait),
-        false,
-        "simxStartSimulation",
-    )?;
-    let h = youbot_init(&mut simx, "")?;
-    let mut h = youbot_hokuyo_init(&mut simx, h)?;
+    let mut h = common::start_youbot_with_hokuyo(&mut simx)?;
     // A signal nobody set: the failure and the server's reason, without vrchk.
     let (rc, _) = simx.get_integer_signal("no_such_signal", OpMode::OneshotWait);
     if !rc.is_ok() {

@@ -2,6 +2,10 @@
 //! so that they stay correct: each one's logic, and its failing call's
 //! reason in its output.
 
+// Each example brings its own copy of `examples/common/mod.rs`, as it has
+// when Cargo builds it alone.
+#![allow(clippy::duplicate_mod)]
+
 use std::sync::Arc;
 use std::time::Duration;
 
