@@ -141,19 +141,25 @@ fn a_bad_zmq_port_is_one_line_and_exit_code_2() {
     assert!(err.contains("--zmq-port") && err.contains("off"), "{err}");
 }
 
-/// A record file in the tests' scratch directory, and a server recording to it.
-fn recording_server(name: &str) -> (std::process::Child, String, std::path::PathBuf) {
+/// A record file in the tests' scratch directory, and a server recording
+/// to it (`empty_room`, sync mode, and `extra` flags).
+fn recording_server(
+    name: &str,
+    extra: &[&str],
+) -> (std::process::Child, String, std::path::PathBuf) {
     let record = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
     let _ = std::fs::remove_file(&record);
     let record_arg = record.to_str().unwrap();
-    let (child, addr) = start_server(&[
+    let mut args = vec![
         "--scene",
         "empty_room",
         "--mode",
         "sync",
         "--record",
         record_arg,
-    ]);
+    ];
+    args.extend_from_slice(extra);
+    let (child, addr) = start_server(&args);
     (child, addr, record)
 }
 
@@ -190,6 +196,33 @@ fn run_steps(addr: &str, steps: u64) {
     }
 }
 
+/// Run `steps` steps on the server `child` at `addr`, then stop it with
+/// SIGTERM: how it exited.
+fn steps_then_sigterm(
+    mut child: std::process::Child,
+    addr: &str,
+    steps: u64,
+) -> std::process::ExitStatus {
+    let result = std::panic::catch_unwind(|| run_steps(addr, steps));
+    let killed = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let status = child.wait().unwrap();
+    result.unwrap();
+    status
+}
+
+/// `simx-server --replay` replays all `steps` steps of `record`.
+fn assert_replays(record: &std::path::Path, steps: u64) {
+    let said = replay_says(record);
+    assert!(
+        said.contains(&format!("replay ok: {steps} steps (")),
+        "{said}"
+    );
+}
+
 /// What `simx-server --replay` says of `record`.
 fn replay_says(record: &std::path::Path) -> String {
     let out = server()
@@ -206,27 +239,16 @@ fn replay_says(record: &std::path::Path) -> String {
 #[test]
 fn sigterm_stops_the_server_cleanly_with_its_record_complete() {
     const STEPS: u64 = 20;
-    let (mut child, addr, record) = recording_server("sigterm.rec");
-    let result = std::panic::catch_unwind(|| run_steps(&addr, STEPS));
-    let killed = Command::new("kill")
-        .args(["-TERM", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(killed.success());
-    let status = child.wait().unwrap();
-    result.unwrap();
+    let (child, addr, record) = recording_server("sigterm.rec", &[]);
+    let status = steps_then_sigterm(child, &addr, STEPS);
     assert_eq!(status.code(), Some(0), "a clean exit, not death by signal");
-    let said = replay_says(&record);
-    assert!(
-        said.contains(&format!("replay ok: {STEPS} steps (")),
-        "{said}"
-    );
+    assert_replays(&record, STEPS);
 }
 
 #[test]
 fn a_record_reaches_the_disk_soon_after_the_server_goes_idle() {
     const STEPS: u64 = 20;
-    let (mut child, addr, record) = recording_server("sigkill.rec");
+    let (mut child, addr, record) = recording_server("sigkill.rec", &[]);
     let result = std::panic::catch_unwind(|| {
         run_steps(&addr, STEPS);
         // No shutdown: the server flushes its record within 0.1 s of going idle.
@@ -244,11 +266,7 @@ fn a_record_reaches_the_disk_soon_after_the_server_goes_idle() {
     child.kill().unwrap();
     child.wait().unwrap();
     result.unwrap();
-    let said = replay_says(&record);
-    assert!(
-        said.contains(&format!("replay ok: {STEPS} steps (")),
-        "{said}"
-    );
+    assert_replays(&record, STEPS);
     // Cut in the middle of its last entry (killed while writing), it replays up to the cut.
     let mut bytes = std::fs::read(&record).unwrap();
     bytes.truncate(bytes.len() - 3);
@@ -266,32 +284,10 @@ fn a_record_reaches_the_disk_soon_after_the_server_goes_idle() {
 #[test]
 fn a_slip_flag_is_kept_in_the_record_and_replays() {
     const STEPS: u64 = 5;
-    let record = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("slip.rec");
-    let _ = std::fs::remove_file(&record);
-    let (mut child, addr) = start_server(&[
-        "--scene",
-        "empty_room",
-        "--mode",
-        "sync",
-        "--slip",
-        "realistic",
-        "--record",
-        record.to_str().unwrap(),
-    ]);
-    let result = std::panic::catch_unwind(|| run_steps(&addr, STEPS));
-    let killed = Command::new("kill")
-        .args(["-TERM", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(killed.success());
-    child.wait().unwrap();
-    result.unwrap();
+    let (child, addr, record) = recording_server("slip.rec", &["--slip", "realistic"]);
+    steps_then_sigterm(child, &addr, STEPS);
     // The digests cover the slip model: a replay without it would diverge at once.
-    let said = replay_says(&record);
-    assert!(
-        said.contains(&format!("replay ok: {STEPS} steps (")),
-        "{said}"
-    );
+    assert_replays(&record, STEPS);
     let replayer = simx_server::record::Replayer::open(&record).unwrap();
     assert_eq!(
         replayer.world().scene().slip,
