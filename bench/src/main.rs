@@ -28,7 +28,7 @@ use crate::args::{Bench, Cli};
 
 fn main() {
     let cli = Cli::parse();
-    init_tracing();
+    simx_server::logging::log_to_stderr("warn");
     if let Err(e) = run(cli.bench) {
         eprintln!("simx-bench: {e:#}");
         std::process::exit(2);
@@ -50,16 +50,6 @@ fn run(bench: Bench) -> anyhow::Result<()> {
     };
     println!("{report}");
     Ok(())
-}
-
-/// Log to stderr, filtered by `RUST_LOG` (default: warnings only).
-fn init_tracing() {
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn".into()),
-        )
-        .with_writer(std::io::stderr)
-        .init();
 }
 
 /// A server for `scene` that steps only on triggers, with `tweak` applied to its settings.

@@ -9,8 +9,11 @@
 //!   see it, and records replayed on the page;
 //! - [`net`]: the listeners, one per wire protocol, over a shared
 //!   connection core (limits, time-outs, shutdown).
+//!
+//! Beside them, [`logging`]: the subscriber every simx binary installs.
 
 pub mod error;
+pub mod logging;
 pub mod net;
 pub mod record;
 pub mod sim;

@@ -178,18 +178,8 @@ fn parse_args() -> Args {
     }
 }
 
-/// Log to stderr, filtered by `RUST_LOG` (default: info).
-fn init_tracing() {
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()),
-        )
-        .with_writer(std::io::stderr)
-        .init();
-}
-
 fn run(args: Args) -> anyhow::Result<()> {
-    init_tracing();
+    simx_server::logging::log_to_stderr("info");
     if let Some(file) = &args.replay {
         return replay_command(file, args.view, args.mcap.as_deref());
     }

@@ -29,7 +29,7 @@ use crate::progress::ProgressLine;
 
 fn main() {
     let args = Args::parse();
-    init_tracing();
+    simx_server::logging::log_to_stderr("warn");
     match run(&args) {
         Ok(code) => std::process::exit(code),
         Err(e) => {
@@ -37,16 +37,6 @@ fn main() {
             std::process::exit(2);
         }
     }
-}
-
-/// Log to stderr, filtered by `RUST_LOG` (default: warnings only).
-fn init_tracing() {
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn".into()),
-        )
-        .with_writer(std::io::stderr)
-        .init();
 }
 
 fn run(a: &Args) -> anyhow::Result<i32> {
