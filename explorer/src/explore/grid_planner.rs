@@ -72,12 +72,16 @@ pub fn grid_path(
     choice: PlannerChoice,
     seed: u64,
 ) -> Result<Option<Vec<Vec2>>, PrmError> {
-    kept_grid_path(map, (start, goal), choice, seed, &mut KeptDstar::default())
+    let mut kept = KeptDstar::default();
+    kept_grid_path(map, None, (start, goal), choice, seed, &mut kept)
 }
 
-/// [`grid_path`], D* replanning on `kept` when it can.
+/// [`grid_path`], D* replanning on `kept` when it can; with grid mode's
+/// `clearance` field, [`clearance_planned`] and [`prune_for_turns`]
+/// instead. `map` is the planning map (teammates blocked).
 pub(super) fn kept_grid_path(
     map: &OccupancyGrid,
+    clearance: Option<&Clearance>,
     (start, goal): (Vec2, Vec2),
     choice: PlannerChoice,
     seed: u64,
@@ -85,43 +89,44 @@ pub(super) fn kept_grid_path(
 ) -> Result<Option<Vec<Vec2>>, PrmError> {
     check_ends(map, start, goal)?;
     let grid = planner_grid(map);
-    let found = match choice {
-        PlannerChoice::Dstar => kept.path(&grid, unit_costs(&grid), start, goal),
-        other => plan_world(&grid, start, goal, library_planner(other, &grid, seed)),
+    let Some(clearance) = clearance else {
+        let found = match choice {
+            PlannerChoice::Dstar => kept.path(&grid, unit_costs(&grid), start, goal),
+            other => plan_world(&grid, start, goal, library_planner(other, &grid, seed)),
+        };
+        return finish(found, start, goal, |path| prune(&grid, path));
     };
-    finish(found, start, goal, |path| prune(&grid, path))
+    let found = clearance_planned(map, clearance, &grid, (start, goal), choice, seed, kept);
+    finish(found, start, goal, |path| {
+        prune_for_turns(&grid, clearance, path)
+    })
 }
 
-/// Grid mode's path: D* on the cost map of `clearance` (so that paths keep
-/// to the middle of corridors and cross doors square), or any other planner
-/// on `map` as [`grid_path`] plans; then the waypoints the drive needs,
-/// turning only where there is room to ([`prune_for_turns`]). `map` is the
-/// planning map (teammates blocked); D* replans on `kept` when it can.
-pub(super) fn clearance_path(
+/// Grid mode's planner answer on `grid` (the planning map `map` as a
+/// planner grid): D* on the cost map of `clearance` (so that paths keep to
+/// the middle of corridors and cross doors square), or any other planner
+/// on the cells where the robot could turn, then on all of `grid`.
+fn clearance_planned(
     map: &OccupancyGrid,
     clearance: &Clearance,
+    grid: &Grid,
     (start, goal): (Vec2, Vec2),
     choice: PlannerChoice,
     seed: u64,
     kept: &mut KeptDstar,
-) -> Result<Option<Vec<Vec2>>, PrmError> {
-    check_ends(map, start, goal)?;
-    let grid = planner_grid(map);
-    let found = match choice {
-        PlannerChoice::Dstar => kept.path(&grid, clearance_costs(map, clearance), start, goal),
+) -> Result<Vec<Vec2>, PlanError> {
+    match choice {
+        PlannerChoice::Dstar => kept.path(grid, clearance_costs(map, clearance), start, goal),
         // RRT's tree grows as far as it is let, failed or not: once.
-        PlannerChoice::Rrt => plan_world(&grid, start, goal, library_planner(choice, &grid, seed)),
+        PlannerChoice::Rrt => plan_world(grid, start, goal, library_planner(choice, grid, seed)),
         // Planners that know no costs hug whatever is nearest: first on the
         // cells where the robot could turn, then on those a leg may cross.
         other => {
             let roomy = roomy_grid(map, clearance, start);
             plan_world(&roomy, start, goal, library_planner(other, &roomy, seed))
-                .or_else(|_| plan_world(&grid, start, goal, library_planner(other, &grid, seed)))
+                .or_else(|_| plan_world(grid, start, goal, library_planner(other, grid, seed)))
         }
-    };
-    finish(found, start, goal, |path| {
-        prune_for_turns(&grid, clearance, path)
-    })
+    }
 }
 
 /// The D* an explorer keeps from plan to plan, so that a new plan to the
@@ -393,6 +398,17 @@ mod tests {
         map
     }
 
+    /// Grid mode's path on `map` with `choice`, planned from scratch (seed 1).
+    fn grid_mode_path(
+        map: &OccupancyGrid,
+        clearance: &Clearance,
+        ends: (Vec2, Vec2),
+        choice: PlannerChoice,
+    ) -> Option<Vec<Vec2>> {
+        let mut kept = KeptDstar::default();
+        kept_grid_path(map, Some(clearance), ends, choice, 1, &mut kept).unwrap()
+    }
+
     #[test]
     fn grid_mode_crosses_a_door_straight_and_turns_only_where_there_is_room() {
         let map = two_rooms();
@@ -404,29 +420,13 @@ mod tests {
             PlannerChoice::Voronoi,
             PlannerChoice::Rrt,
         ] {
-            let path = clearance_path(
-                &map,
-                &clearance,
-                (start, goal),
-                choice,
-                1,
-                &mut KeptDstar::default(),
-            )
-            .unwrap();
+            let path = grid_mode_path(&map, &clearance, (start, goal), choice);
             assert!(path.is_some(), "{choice:?} finds the door");
         }
         // D* on the clearance costs keeps its legs clear and turns in the open.
         let choice = PlannerChoice::Dstar;
-        let path = clearance_path(
-            &map,
-            &clearance,
-            (start, goal),
-            choice,
-            1,
-            &mut KeptDstar::default(),
-        )
-        .unwrap()
-        .unwrap_or_else(|| panic!("{choice:?} finds the door"));
+        let path = grid_mode_path(&map, &clearance, (start, goal), choice)
+            .unwrap_or_else(|| panic!("{choice:?} finds the door"));
         assert_eq!((path[0], *path.last().unwrap()), (start, goal));
         for leg in path.windows(2) {
             assert!(clearance.leg_clear(leg[0], leg[1]), "{choice:?}: {leg:?}");

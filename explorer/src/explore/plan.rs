@@ -13,7 +13,7 @@ use crate::output::plot_plan;
 use crate::planning::Prm;
 
 use super::clearance::Clearance;
-use super::grid_planner::{clearance_path, kept_grid_path, PlannerChoice};
+use super::grid_planner::{kept_grid_path, PlannerChoice};
 use super::plan_map::{block_peers, grid_plan_map};
 use super::report::FinishReason;
 use super::stage::{Route, Stage};
@@ -51,17 +51,11 @@ impl Explorer<'_> {
                 let found = prm.find_path(&plan_map, pos, target);
                 (prm, found)
             }
-            (other, Some(clearance)) => {
+            (other, clearance) => {
                 let seed = self.rng.next_u64();
                 let kept = &mut self.dstar;
                 let ends = (pos, target);
-                let found = clearance_path(&plan_map, clearance, ends, other, seed, kept);
-                (Prm::empty(), found)
-            }
-            (other, None) => {
-                let seed = self.rng.next_u64();
-                let ends = (pos, target);
-                let found = kept_grid_path(&plan_map, ends, other, seed, &mut self.dstar);
+                let found = kept_grid_path(&plan_map, clearance, ends, other, seed, kept);
                 (Prm::empty(), found)
             }
         };
