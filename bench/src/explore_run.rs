@@ -8,6 +8,8 @@ use std::time::{Duration, Instant};
 use anyhow::Context;
 use serde_json::{json, Value};
 
+use crate::explore_fields::SUMMARY_FIELDS;
+
 /// Exit codes of the explorer that mean it wrote its summary: 0 (ended by
 /// its own rule) and 3 (`--max-sim-time` ran out), as `simx-sweep` counts them.
 const FINISHED_EXITS: [i32; 2] = [0, 3];
@@ -17,23 +19,6 @@ const RSS_POLL: Duration = Duration::from_millis(5);
 
 /// How much of a failed run's stderr its line keeps.
 const ERROR_TAIL_BYTES: usize = 1000;
-
-/// The summary fields each line copies, in this order.
-const SUMMARY_FIELDS: [&str; 13] = [
-    "coverage",
-    "map_error",
-    "collisions",
-    "stalls",
-    "escapes",
-    "t90_s",
-    "t99_s",
-    "path_length_m",
-    "sim_time_s",
-    "wall_time_s",
-    "real_time_factor",
-    "finished_reason",
-    "planner",
-];
 
 /// One exploration to run.
 #[derive(Debug, Clone, PartialEq)]

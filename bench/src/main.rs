@@ -6,6 +6,7 @@
 mod args;
 mod churn;
 mod explore;
+mod explore_fields;
 mod explore_run;
 mod explore_table;
 mod legacy;

@@ -6,6 +6,11 @@ use std::process::Command;
 
 use serde_json::Value;
 
+#[path = "../src/explore_fields.rs"]
+mod explore_fields;
+
+use explore_fields::SUMMARY_FIELDS;
+
 /// The `simx-explore` built beside this package's binary
 /// (`cargo test --workspace` builds it; alone: `cargo build --release --bin simx-explore`).
 fn explorer() -> PathBuf {
@@ -26,40 +31,12 @@ fn scratch(name: &str) -> PathBuf {
     dir
 }
 
-const FIELDS: [&str; 17] = [
-    "scene",
-    "seed",
-    "frontier",
-    "planner",
-    "coverage",
-    "map_error",
-    "collisions",
-    "stalls",
-    "escapes",
-    "t90_s",
-    "t99_s",
-    "path_length_m",
-    "sim_time_s",
-    "wall_time_s",
-    "real_time_factor",
-    "finished_reason",
-    "peak_rss_bytes",
-];
+/// What a line holds besides the summary's figures ([`SUMMARY_FIELDS`]).
+const LINE_FIELDS: [&str; 4] = ["scene", "seed", "frontier", "peak_rss_bytes"];
 
-/// The figures that do not depend on the machine's speed.
-const DETERMINISTIC: [&str; 11] = [
-    "frontier",
-    "planner",
-    "coverage",
-    "map_error",
-    "collisions",
-    "stalls",
-    "escapes",
-    "t90_s",
-    "path_length_m",
-    "sim_time_s",
-    "finished_reason",
-];
+/// The summary figures that depend on the machine's speed: the only ones a
+/// line need not share with a direct run.
+const MACHINE_SPEED: [&str; 2] = ["wall_time_s", "real_time_factor"];
 
 #[test]
 fn two_short_runs_give_lines_that_match_direct_runs() {
@@ -104,7 +81,7 @@ fn two_short_runs_give_lines_that_match_direct_runs() {
     lines.sort_by_key(|l| l["seed"].as_u64());
     assert_eq!(lines.len(), 2, "{text}");
     for (line, seed) in lines.iter().zip([1u64, 2]) {
-        for field in FIELDS {
+        for field in LINE_FIELDS.iter().chain(&SUMMARY_FIELDS) {
             assert!(line.get(field).is_some(), "no {field} in {line}");
         }
         assert_eq!(
@@ -115,7 +92,8 @@ fn two_short_runs_give_lines_that_match_direct_runs() {
         assert!(sim > 10.0 && sim <= 15.1, "{line}");
         assert!(line["peak_rss_bytes"].as_u64().unwrap() > 1 << 20, "{line}");
         let direct = direct_run(&explore, seed, &dir);
-        for field in DETERMINISTIC {
+        let deterministic = SUMMARY_FIELDS.iter().filter(|f| !MACHINE_SPEED.contains(f));
+        for field in deterministic.chain(&["frontier"]) {
             assert_eq!(
                 line[field], direct[field],
                 "{field}: bench {line} direct {direct}"
