@@ -4,6 +4,11 @@
 use proptest::prelude::*;
 use simx_protocol::*;
 
+#[path = "support/handle_calls.rs"]
+mod handle_calls;
+
+use handle_calls::{handle_calls, HANDLE_CALLS};
+
 /// Any float but NaN (which is not equal to itself, so cannot round-trip
 /// through `PartialEq`).
 fn number() -> impl Strategy<Value = f64> {
@@ -31,33 +36,18 @@ fn signal_value() -> impl Strategy<Value = SignalValue> {
     ]
 }
 
+/// Every call, each as likely (but the six without arguments, which share one arm).
 fn call() -> impl Strategy<Value = Call> {
     let handle = any::<i32>;
     prop_oneof![
-        name().prop_map(|name| Call::GetObjectHandle { name }),
-        (handle(), handle()).prop_map(|(object, relative_to)| Call::GetObjectPosition {
-            object,
-            relative_to
-        }),
-        (handle(), handle()).prop_map(|(object, relative_to)| Call::GetObjectOrientation {
-            object,
-            relative_to
-        }),
-        (handle(), number())
-            .prop_map(|(joint, velocity)| Call::SetJointTargetVelocity { joint, velocity }),
-        handle().prop_map(|joint| Call::GetJointPosition { joint }),
-        handle().prop_map(|sensor| Call::ReadVisionSensor { sensor }),
-        handle().prop_map(|sensor| Call::ReadHokuyo { sensor }),
-        (signal_kind(), name()).prop_map(|(kind, name)| Call::GetSignal { kind, name }),
-        (name(), signal_value()).prop_map(|(name, value)| Call::SetSignal { name, value }),
-        (signal_kind(), name()).prop_map(|(kind, name)| Call::ClearSignal { kind, name }),
-        any::<bool>().prop_map(|enable| Call::Synchronous { enable }),
-        handle().prop_map(|robot| Call::ClaimRobot { robot }),
-        handle().prop_map(|robot| Call::ReleaseRobot { robot }),
-        handle().prop_map(|robot| Call::GetCollisionCount { robot }),
-        handle().prop_map(|object| Call::GetObjectVelocity { object }),
-        handle().prop_map(|joint| Call::GetJointVelocity { joint }),
-        prop_oneof![
+        HANDLE_CALLS => handle_calls(handle, name(), number()),
+        1 => (signal_kind(), name()).prop_map(|(kind, name)| Call::GetSignal { kind, name }),
+        1 => (name(), signal_value()).prop_map(|(name, value)| Call::SetSignal { name, value }),
+        1 => (signal_kind(), name()).prop_map(|(kind, name)| Call::ClearSignal { kind, name }),
+        1 => any::<bool>().prop_map(|enable| Call::Synchronous { enable }),
+        1 => handle().prop_map(|object| Call::GetObjectVelocity { object }),
+        1 => handle().prop_map(|joint| Call::GetJointVelocity { joint }),
+        1 => prop_oneof![
             Just(Call::StartSimulation),
             Just(Call::PauseSimulation),
             Just(Call::StopSimulation),

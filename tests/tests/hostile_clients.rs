@@ -16,6 +16,11 @@ use simx_protocol::{
 };
 use simx_tests::{connect, raw_connect, read_results, send_request, spawn_server};
 
+#[path = "../../protocol/tests/support/handle_calls.rs"]
+mod handle_calls;
+
+use handle_calls::{handle_calls, HANDLE_CALLS};
+
 /// A handle: mostly near the real ones (0 to a few dozen), sometimes anything.
 fn handle() -> impl Strategy<Value = i32> {
     prop_oneof![3 => -5..75i32, 1 => any::<i32>()]
@@ -59,46 +64,31 @@ fn bytes() -> impl Strategy<Value = Vec<u8>> {
     prop_oneof![7 => Just(vec![0xAB; 3]), 1 => Just(vec![0xAB; 1 << 20])]
 }
 
+/// A hostile call: each kind as likely.
 fn hostile_call() -> impl Strategy<Value = Call> {
     prop_oneof![
-        name().prop_map(|name| Call::GetObjectHandle { name }),
-        (handle(), handle()).prop_map(|(object, relative_to)| Call::GetObjectPosition {
-            object,
-            relative_to
-        }),
-        (handle(), handle()).prop_map(|(object, relative_to)| Call::GetObjectOrientation {
-            object,
-            relative_to
-        }),
-        (handle(), value())
-            .prop_map(|(joint, velocity)| Call::SetJointTargetVelocity { joint, velocity }),
-        handle().prop_map(|joint| Call::GetJointPosition { joint }),
-        handle().prop_map(|sensor| Call::ReadVisionSensor { sensor }),
-        handle().prop_map(|sensor| Call::ReadHokuyo { sensor }),
-        (name(), any::<i32>()).prop_map(|(name, v)| Call::SetSignal {
+        HANDLE_CALLS => handle_calls(handle, name(), value()),
+        1 => (name(), any::<i32>()).prop_map(|(name, v)| Call::SetSignal {
             name,
             value: SignalValue::Integer(v)
         }),
-        (name(), value()).prop_map(|(name, v)| Call::SetSignal {
+        1 => (name(), value()).prop_map(|(name, v)| Call::SetSignal {
             name,
             value: SignalValue::Float(v)
         }),
-        (name(), bytes()).prop_map(|(name, v)| Call::SetSignal {
+        1 => (name(), bytes()).prop_map(|(name, v)| Call::SetSignal {
             name,
             value: SignalValue::String(v)
         }),
-        name().prop_map(|name| Call::GetSignal {
+        1 => name().prop_map(|name| Call::GetSignal {
             kind: SignalKind::String,
             name
         }),
-        name().prop_map(|name| Call::ClearSignal {
+        1 => name().prop_map(|name| Call::ClearSignal {
             kind: SignalKind::Integer,
             name
         }),
-        handle().prop_map(|robot| Call::ClaimRobot { robot }),
-        handle().prop_map(|robot| Call::ReleaseRobot { robot }),
-        handle().prop_map(|robot| Call::GetCollisionCount { robot }),
-        Just(Call::GetDigest),
+        1 => Just(Call::GetDigest),
     ]
 }
 
