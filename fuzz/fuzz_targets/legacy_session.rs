@@ -9,11 +9,13 @@ use std::collections::BTreeSet;
 
 use libfuzzer_sys::arbitrary::{Result, Unstructured};
 use libfuzzer_sys::fuzz_target;
-use simx_legacy::{
-    decode_message, encode_chunk, encode_packets, word, Block, CommandKey, MessageHeader, OpMode,
-    PacketReader, Session, SessionConfig, OPTION_NO_MERGE,
-};
+use simx_legacy::{decode_message, encode_packets, OpMode, PacketReader, Session, SessionConfig};
 use simx_protocol::{Call, CallResult, Reply, ReplyHeader, SignalKind, Value};
+
+#[path = "../../legacy/tests/support/sent.rs"]
+mod sent;
+
+use sent::{message_bytes, no_merge_keys, Sent};
 
 /// Ids the thesis, the TRS toolbox and DQ send, and a few nobody serves.
 const IDS: [u16; 30] = [
@@ -21,16 +23,6 @@ const IDS: [u16; 30] = [
     0x101F, 0x1021, 0x1801, 0x1fff, 0x2007, 0x200D, 0x200E, 0x2801, 0x3001, 0x3010, 0x3011, 0x3012,
     0x3014, 0x3015, 0x3016, 0x3017, 0x3401, 0x4000,
 ];
-
-struct Sent {
-    id: u16,
-    data: Vec<u8>,
-    pure: Vec<u8>,
-    mode: OpMode,
-    delay: u16,
-    options: u8,
-    chunk: usize,
-}
 
 fn name(u: &mut Unstructured<'_>) -> Result<Vec<u8>> {
     let mut n: Vec<u8> = [&b"a"[..], b"b", b"", b"youBot"][u.choose_index(4)?].to_vec();
@@ -75,31 +67,6 @@ fn sent(u: &mut Unstructured<'_>) -> Result<Sent> {
     })
 }
 
-fn message(id: i32, round: usize, sent: &[Sent]) -> Vec<u8> {
-    let mut m = Vec::new();
-    MessageHeader {
-        message_id: id,
-        ..MessageHeader::default()
-    }
-    .encode(&mut m);
-    for s in sent {
-        let block = Block {
-            word: word(s.id, s.mode),
-            data: &s.data,
-            pure: &s.pure,
-            delay_or_split: s.delay,
-            sim_time: 0,
-            status: s.options,
-        };
-        if s.chunk == 0 {
-            block.encode(&mut m);
-        } else {
-            encode_chunk(&block, s.chunk, round % 4, &mut m);
-        }
-    }
-    m
-}
-
 fn result(u: &mut Unstructured<'_>, call: &Call) -> Result<CallResult> {
     if u.ratio(1, 4)? {
         return Ok(CallResult::Err("refused".into()));
@@ -141,14 +108,7 @@ fn check_reply(bytes: &[u8], id: i32, sent: &[Sent]) {
     assert!(input.is_empty());
     let reply = decode_message(&m, usize::MAX).expect("the reply decodes");
     assert_eq!(reply.header.message_id, id);
-    let no_merge: BTreeSet<CommandKey> = sent
-        .iter()
-        .filter(|s| s.options & OPTION_NO_MERGE != 0)
-        .map(|s| CommandKey {
-            id: s.id,
-            data: s.data.clone(),
-        })
-        .collect();
+    let no_merge = no_merge_keys(sent);
     let mut seen = BTreeSet::new();
     for c in &reply.commands {
         assert!(!c.is_chunk() && c.header.status <= 1);
@@ -171,7 +131,7 @@ fn run(u: &mut Unstructured<'_>) -> Result<()> {
     for round in 0..u.int_in_range(1usize..=16)? {
         let count = u.int_in_range(0usize..=8)?;
         let batch: Vec<Sent> = (0..count).map(|_| sent(u)).collect::<Result<_>>()?;
-        let bytes = encode_packets(&message(round as i32, round, &batch), 1300).unwrap();
+        let bytes = encode_packets(&message_bytes(round as i32, &batch, round % 4), 1300).unwrap();
         now += u64::from(u.int_in_range(0u8..=30)?);
         let mut input = &bytes[..];
         let mut pass = session

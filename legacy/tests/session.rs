@@ -7,10 +7,14 @@ use std::collections::BTreeSet;
 
 use proptest::prelude::*;
 use simx_legacy::{
-    decode_message, encode_chunk, encode_packets, id_of_word, word, Block, CommandKey,
-    MessageHeader, OpMode, PacketReader, Session, SessionConfig, OPTION_NO_MERGE,
+    decode_message, encode_packets, id_of_word, OpMode, PacketReader, Session, SessionConfig,
 };
 use simx_protocol::{Call, CallResult, Reply, ReplyHeader, SignalKind, Value};
+
+#[path = "support/sent.rs"]
+mod sent;
+
+use sent::{message_bytes, no_merge_keys, Sent};
 
 /// Commands the session serves or refuses, with command data of the right class.
 fn command() -> impl Strategy<Value = (u16, Vec<u8>, Vec<u8>)> {
@@ -72,18 +76,6 @@ fn command() -> impl Strategy<Value = (u16, Vec<u8>, Vec<u8>)> {
     ]
 }
 
-#[derive(Debug, Clone)]
-struct Sent {
-    id: u16,
-    data: Vec<u8>,
-    pure: Vec<u8>,
-    mode: u16,
-    delay: u16,
-    options: u8,
-    /// Split into chunks of this many bytes (0: whole).
-    chunk: usize,
-}
-
 fn sent() -> impl Strategy<Value = Sent> {
     (
         command(),
@@ -96,7 +88,7 @@ fn sent() -> impl Strategy<Value = Sent> {
             id,
             data,
             pure,
-            mode,
+            mode: mode_of(mode),
             delay,
             options,
             chunk,
@@ -138,32 +130,6 @@ fn results(calls: &[Call], seed: u64) -> Vec<CallResult> {
             })
         })
         .collect()
-}
-
-fn message_bytes(message_id: i32, sent: &[Sent], round: usize) -> Vec<u8> {
-    let mut m = Vec::new();
-    MessageHeader {
-        message_id,
-        ..MessageHeader::default()
-    }
-    .encode(&mut m);
-    for s in sent {
-        let block = Block {
-            word: word(s.id, mode_of(s.mode)),
-            data: &s.data,
-            pure: &s.pure,
-            delay_or_split: s.delay,
-            sim_time: 0,
-            status: s.options,
-        };
-        if s.chunk == 0 {
-            block.encode(&mut m);
-        } else {
-            // One chunk per message, as the client sends them.
-            encode_chunk(&block, s.chunk, round, &mut m);
-        }
-    }
-    m
 }
 
 fn mode_of(v: u16) -> OpMode {
@@ -218,14 +184,7 @@ proptest! {
 /// at most once per key unless the client said "do not merge".
 fn check_keys(replies: &[simx_legacy::CommandRef<'_>], sent: &[Sent]) -> Result<(), TestCaseError> {
     let mut seen = BTreeSet::new();
-    let no_merge: BTreeSet<CommandKey> = sent
-        .iter()
-        .filter(|s| s.options & OPTION_NO_MERGE != 0)
-        .map(|s| CommandKey {
-            id: s.id,
-            data: s.data.clone(),
-        })
-        .collect();
+    let no_merge = no_merge_keys(sent);
     for r in replies {
         prop_assert!(!r.is_chunk());
         prop_assert_eq!(r.header.mem_size, r.header.full_mem_size);
