@@ -12,12 +12,19 @@
 //! and stop once the goal is within `step` of a vertex and visible from it.
 //! The path is then shortened greedily (each vertex joined to the farthest
 //! later one it sees). Randomness comes only from the generator passed in.
+//!
+//! A goal in another part of the free space than the start is reported at
+//! once (a breadth-first search over 8-connected free cells, which every
+//! segment the tree can grow stays within), and the samples are bounded
+//! too, so no query grows the tree for ever.
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use simx_geometry::Vec2;
 
-use crate::grid::Grid;
+use pathfinding::directed::bfs::bfs;
+
+use crate::grid::{Cell, Grid};
 use crate::PlanError;
 
 /// RRT parameters.
@@ -25,6 +32,9 @@ use crate::PlanError;
 pub struct RrtConfig {
     /// Most vertices the tree may hold before giving up.
     pub max_nodes: usize,
+    /// Most samples drawn before giving up (a sample whose step is blocked
+    /// adds no vertex).
+    pub max_samples: usize,
     /// Longest edge, metres.
     pub step: f64,
     /// Probability of sampling the goal instead of a uniform point.
@@ -34,10 +44,11 @@ pub struct RrtConfig {
 }
 
 impl Default for RrtConfig {
-    /// 5 000 vertices, 0.3 m steps, 5 % goal bias, shortcut on.
+    /// 5 000 vertices, 100 000 samples, 0.3 m steps, 5 % goal bias, shortcut on.
     fn default() -> Self {
         RrtConfig {
             max_nodes: 5000,
+            max_samples: 100_000,
             step: 0.3,
             goal_bias: 0.05,
             shortcut: true,
@@ -92,8 +103,12 @@ pub fn rrt(
             "step must be positive and goal_bias in [0, 1]",
         ));
     }
-    for (p, what) in [(start, "start"), (goal, "goal")] {
-        grid.free_cell(grid.cell_of_checked(p)?, what)?;
+    let from = grid.cell_of_checked(start)?;
+    grid.free_cell(from, "start")?;
+    let to = grid.cell_of_checked(goal)?;
+    grid.free_cell(to, "goal")?;
+    if !connected(grid, from, to) {
+        return Err(PlanError::NoPath);
     }
     let o = grid.origin();
     let size = [
@@ -103,7 +118,10 @@ pub fn rrt(
     let mut nodes = vec![start];
     let mut parent = vec![usize::MAX];
     let step2 = config.step * config.step;
-    while nodes.len() < config.max_nodes {
+    for _ in 0..config.max_samples {
+        if nodes.len() >= config.max_nodes {
+            break;
+        }
         let last = nodes.len() - 1;
         if dist2(nodes[last], goal) <= step2 && segment_free(grid, nodes[last], goal) {
             nodes.push(goal);
@@ -131,6 +149,36 @@ pub fn rrt(
         }
     }
     Err(PlanError::NoPath)
+}
+
+/// Whether `to` can be reached from `from` through 8-connected free cells.
+fn connected(grid: &Grid, from: Cell, to: Cell) -> bool {
+    let (cols, rows) = (grid.cols() as i64, grid.rows() as i64);
+    let free = |(c, r): (i64, i64)| {
+        c >= 0 && r >= 0 && c < cols && r < rows && !grid.occupied()[(r * cols + c) as usize]
+    };
+    let start = (from.0 as i64, from.1 as i64);
+    let goal = (to.0 as i64, to.1 as i64);
+    bfs(
+        &start,
+        |&(c, r)| {
+            [
+                (-1, -1),
+                (-1, 0),
+                (-1, 1),
+                (0, -1),
+                (0, 1),
+                (1, -1),
+                (1, 0),
+                (1, 1),
+            ]
+            .map(|(dc, dr)| (c + dc, r + dr))
+            .into_iter()
+            .filter(|&n| free(n))
+        },
+        |&n| n == goal,
+    )
+    .is_some()
 }
 
 /// The first vertex nearest to `p`.
@@ -241,5 +289,37 @@ mod tests {
             rrt(&g, [-2.5, -1.5], [2.5, -1.5], &few, &mut rng),
             Err(PlanError::NoPath)
         );
+    }
+
+    #[test]
+    fn a_goal_walled_off_or_out_of_sample_budget_is_no_path() {
+        // The wall closed all the way up: the goal is in the other half.
+        let occupied: Vec<bool> = (0..60 * 40).map(|i| i % 60 == 30).collect();
+        let closed = Grid::new(60, 40, occupied, [-3.0, -2.0], 10.0).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let big = RrtConfig {
+            max_nodes: usize::MAX,
+            max_samples: usize::MAX,
+            ..RrtConfig::default()
+        };
+        assert_eq!(
+            rrt(&closed, [-2.5, -1.5], [2.5, -1.5], &big, &mut rng),
+            Err(PlanError::NoPath)
+        );
+        // Reachable, but a handful of samples cannot get round the wall.
+        let scarce = RrtConfig {
+            max_samples: 20,
+            ..RrtConfig::default()
+        };
+        assert_eq!(
+            rrt(&walled(), [-2.5, -1.5], [2.5, -1.5], &scarce, &mut rng),
+            Err(PlanError::NoPath)
+        );
+        // A wall of cells that touch only at their corners (the anti-diagonal):
+        // a sampled segment may slip between two of them, so the search must
+        // not call the far side cut off.
+        let corner: Vec<bool> = (0..100).map(|i| i % 10 + i / 10 == 9).collect();
+        let g = Grid::from_cells(10, 10, corner).unwrap();
+        assert!(connected(&g, (0, 0), (9, 9)));
     }
 }
