@@ -18,7 +18,8 @@
 //!   fused with odometry as an information-filter prior; [`degeneracy`]:
 //!   what a match may change where the scan constrains little);
 //! - [`mcl`]: Monte Carlo localisation on a known occupancy map with a
-//!   likelihood field, including global localisation;
+//!   likelihood field, including global localisation; [`kld`]: its
+//!   particle count adapted by KLD-sampling;
 //! - [`random`]: Gaussian draws from a seeded ChaCha8 generator;
 //! - [`synthetic`]: a walls-and-cylinders world scanned with the
 //!   fastHokuyo's ray layout, waypoint trajectories and wheel slip, for
@@ -79,6 +80,7 @@ pub mod degeneracy;
 pub mod ekf;
 pub mod error;
 pub mod kinematics;
+pub mod kld;
 pub mod likelihood;
 pub mod mcl;
 pub mod ndt;

@@ -12,6 +12,7 @@
 //! [`Mcl::estimate`] gives the weighted mean and spread.
 
 use crate::error::{check_finite, EstimationError};
+use crate::kld::KldSampling;
 use crate::likelihood::{LikelihoodField, MapCell, OccupancyMap};
 use crate::odometry::OdometryNoise;
 use crate::pose::{compose, Increment, Pose};
@@ -48,6 +49,10 @@ pub struct MclConfig {
     /// localisation from settling on the first plausible mode (6 → 7 of 10
     /// starts against 0.5).
     pub resample_below: f64,
+    /// Adapt the number of particles at each resampling by KLD-sampling
+    /// ([`crate::kld`]), between its minimum and [`MclConfig::particles`]
+    /// (which a global filter starts with); `None`: always `particles`.
+    pub kld: Option<KldSampling>,
 }
 
 impl Default for MclConfig {
@@ -67,6 +72,7 @@ impl Default for MclConfig {
             inject_below: -0.5,
             inject_fraction: 0.1,
             resample_below: 0.05,
+            kld: None,
         }
     }
 }
@@ -254,36 +260,59 @@ impl Mcl {
     }
 
     /// Systematic (low-variance) resampling, then roughening; and uniform
-    /// particles injected if the best fit is poor.
+    /// particles injected if the best fit is poor. With KLD-sampling the
+    /// new count is the bound for the bins a full-size resampling occupies.
     fn resample(&mut self, rng: &mut ChaCha8Rng) {
-        let n = self.particles.len();
+        let full = self
+            .config
+            .kld
+            .map_or(self.particles.len(), |_| self.config.particles);
+        let mut chosen = self.systematic(full, rng);
+        if let Some(kld) = self.config.kld {
+            let n = kld.sample_size(kld.occupied_bins(&chosen), full);
+            if n < full {
+                chosen = self.systematic(n, rng);
+            }
+        }
+        let n = chosen.len();
         let inject = if !self.free.is_empty() && self.best_fit < self.config.inject_below {
             (self.config.inject_fraction.clamp(0.0, 1.0) * n as f64) as usize
         } else {
             0
         };
-        let start: f64 = rng.random::<f64>() / n as f64;
-        let mut out = Vec::with_capacity(n);
-        let (mut i, mut cumulative) = (0, self.weights[0]);
-        for k in 0..n {
-            let u = start + k as f64 / n as f64;
-            while u > cumulative && i + 1 < n {
-                i += 1;
-                cumulative += self.weights[i];
-            }
-            let p = self.particles[i];
-            let j = self.config.jitter;
-            out.push([
-                p[0] + j[0] * standard_normal(rng),
-                p[1] + j[1] * standard_normal(rng),
-                wrap_to_pi(p[2] + j[2] * standard_normal(rng)),
-            ]);
-        }
+        let j = self.config.jitter;
+        let mut out: Vec<Pose> = chosen
+            .iter()
+            .map(|p| {
+                [
+                    p[0] + j[0] * standard_normal(rng),
+                    p[1] + j[1] * standard_normal(rng),
+                    wrap_to_pi(p[2] + j[2] * standard_normal(rng)),
+                ]
+            })
+            .collect();
         for p in out.iter_mut().take(inject) {
             *p = uniform_pose(&self.free, self.cell, rng);
         }
         self.particles = out;
         self.weights = vec![1.0 / n as f64; n];
+    }
+
+    /// `n` particles drawn by systematic resampling (one uniform draw).
+    fn systematic(&self, n: usize, rng: &mut ChaCha8Rng) -> Vec<Pose> {
+        let m = self.particles.len();
+        let start: f64 = rng.random::<f64>() / n as f64;
+        let mut out = Vec::with_capacity(n);
+        let (mut i, mut cumulative) = (0, self.weights[0]);
+        for k in 0..n {
+            let u = start + k as f64 / n as f64;
+            while u > cumulative && i + 1 < m {
+                i += 1;
+                cumulative += self.weights[i];
+            }
+            out.push(self.particles[i]);
+        }
+        out
     }
 
     /// The weighted mean and spread of the particles.

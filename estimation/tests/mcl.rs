@@ -6,10 +6,15 @@
 //! filter reaches 7 of 10 (3000 particles). The misses settle on the building's near-symmetric modes (180°
 //! or 90° off) before a particle near the truth is weighted up. The test
 //! holds the present figure (the run is seeded, so it is exact) so that a
-//! regression shows, and names the target.
+//! regression shows, and names the target. Starting from 100,000
+//! particles, reduced by KLD-sampling to 3000 as the cloud gathers (what
+//! `simx-localise` runs on the shipped scenes, where it converges in 19
+//! and 20 of 20), also gives 7 of 10 here: this building is more symmetric
+//! than they are, and a turn on one spot cannot tell its mirror poses apart.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use simx_estimation::kld::KldSampling;
 use simx_estimation::likelihood::{LikelihoodField, MapCell};
 use simx_estimation::mcl::{Mcl, MclConfig};
 use simx_estimation::pose::{compose, Pose};
@@ -38,8 +43,9 @@ fn random_clear_pose(world: &World, rng: &mut ChaCha8Rng, clearance: f64) -> Pos
     }
 }
 
-#[test]
-fn global_localisation_converges_within_30_s_in_7_of_10_starts() {
+/// Ten global localisations on the two-room world with `config`, each
+/// 30 s of turning on the spot; the number converged.
+fn converged_of_ten(config: MclConfig, label: &str) -> usize {
     let world = World::two_rooms();
     let mut map = world.rasterise([-5.5, -4.5], [11.0, 9.0], 10.0);
     // Outside the building is unknown, as in a map the explorer built.
@@ -63,10 +69,6 @@ fn global_localisation_converges_within_30_s_in_7_of_10_starts() {
     for seed in 0..10u64 {
         let mut rng = ChaCha8Rng::seed_from_u64(1000 + seed);
         let start = random_clear_pose(&world, &mut rng, 0.6);
-        let config = MclConfig {
-            particles: PARTICLES,
-            ..Default::default()
-        };
         let mut mcl = Mcl::global(&map, field.clone(), config, &mut rng).unwrap();
         // 30 s of turning on the spot at 0.5 rad/s (the explorer's scan
         // stage turns the same way); the synthetic world has no collisions,
@@ -87,20 +89,48 @@ fn global_localisation_converges_within_30_s_in_7_of_10_starts() {
         let ok = err < 0.1 && herr < 5.0;
         converged += usize::from(ok);
         eprintln!(
-            "start {seed}: error {err:.3} m, {herr:.2}°, spread {:.3} m, best fit {:.3}{}",
+            "{label} start {seed}: error {err:.3} m, {herr:.2}°, spread {:.3} m, {} particles, best fit {:.3}{}",
             e.spread,
+            mcl.particles().len(),
             mcl.best_fit(),
             if ok { "" } else { "  NOT CONVERGED" }
         );
     }
     eprintln!(
-        "{converged}/10 converged; {:.2} s wall for 10 × 30 s simulated",
+        "{label}: {converged}/10 converged; {:.2} s wall for 10 × 30 s simulated",
         t0.elapsed().as_secs_f64()
     );
+    converged
+}
+
+#[test]
+fn global_localisation_converges_within_30_s_in_7_of_10_starts() {
+    let config = MclConfig {
+        particles: PARTICLES,
+        ..Default::default()
+    };
+    let converged = converged_of_ten(config, "3000 particles");
     assert!(
         converged >= 5,
         "only {converged} of 10 starts converged (target: 9)"
     );
+}
+
+#[test]
+fn kld_sampling_from_100000_particles_converges_in_7_of_10_starts() {
+    let config = MclConfig {
+        particles: 100_000,
+        kld: Some(KldSampling {
+            min_particles: 3000,
+            ..KldSampling::default()
+        }),
+        ..Default::default()
+    };
+    let converged = converged_of_ten(config, "KLD from 100000");
+    // More particles are no cure here: the misses are other ones than the
+    // 3000 particles' (180° and 90° modes of this near-symmetric building,
+    // which turning on one spot cannot tell apart), the figure the same.
+    assert!(converged >= 7, "only {converged} of 10 starts converged");
 }
 
 #[test]
