@@ -30,14 +30,25 @@ pub struct Args {
     /// Least distance from a start pose to every surface, metres (0.3 to 3).
     #[arg(long, value_name = "M", default_value_t = 0.6, value_parser = clearance_metres)]
     pub clearance: f64,
-    /// Number of particles, 100 to 200000.
-    #[arg(long, value_name = "N", default_value_t = 3000,
-          value_parser = clap::value_parser!(u32).range(100..=200_000))]
+    /// Particles of the global start, 1000 to 1000000; KLD-sampling then
+    /// adapts the count at each resampling, down to 3000 once the cloud
+    /// has gathered.
+    #[arg(long, value_name = "N", default_value_t = 100_000,
+          value_parser = clap::value_parser!(u32).range(1000..=1_000_000))]
     pub particles: u32,
     /// Weight the particles with every K-th step's scan, 1 to 100.
     #[arg(long, value_name = "K", default_value_t = 5,
           value_parser = clap::value_parser!(u16).range(1..=100))]
     pub update_every: u16,
+    /// Turn on the spot for S simulated seconds (one revolution takes about
+    /// 12 s) before the drive.
+    #[arg(long, value_name = "S", default_value_t = 12.0, value_parser = positive_seconds)]
+    pub first_turn: f64,
+    /// Then turn until the way ahead is open and drive at most M metres
+    /// (by odometry) into it, stopping short of anything the laser sees in
+    /// the way; then turn to the end (0 to 5; 0: turn only).
+    #[arg(long, value_name = "M", default_value_t = 1.0, value_parser = drive_metres)]
+    pub drive: f64,
     /// Print one JSON line per start and a summary line instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -57,9 +68,7 @@ fn after_help() -> String {
 fn positive_seconds(text: &str) -> Result<f64, String> {
     match text.parse::<f64>() {
         Ok(s) if s.is_finite() && s > 0.0 && s <= 86_400.0 => Ok(s),
-        _ => Err(format!(
-            "{text:?} is not a number of seconds in (0, 86400]"
-        )),
+        _ => Err(format!("{text:?} is not a number of seconds in (0, 86400]")),
     }
 }
 
@@ -67,6 +76,13 @@ fn clearance_metres(text: &str) -> Result<f64, String> {
     match text.parse::<f64>() {
         Ok(m) if (0.3..=3.0).contains(&m) => Ok(m),
         _ => Err(format!("{text:?} is not a clearance between 0.3 and 3 m")),
+    }
+}
+
+fn drive_metres(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(m) if (0.0..=5.0).contains(&m) => Ok(m),
+        _ => Err(format!("{text:?} is not a drive between 0 and 5 m")),
     }
 }
 
@@ -84,7 +100,7 @@ mod tests {
             ("thesis_room", 10, 1, 30.0)
         );
         assert_eq!(a.slip, simx_scenes::SlipPreset::Realistic);
-        assert_eq!((a.particles, a.update_every, a.json), (3000, 5, false));
+        assert_eq!((a.particles, a.update_every, a.json), (100_000, 5, false));
         let a = Args::try_parse_from(["simx-localise", "--slip", "none", "--json"]).unwrap();
         assert_eq!((a.slip, a.json), (simx_scenes::SlipPreset::None, true));
     }
@@ -101,6 +117,8 @@ mod tests {
             &["--update-every", "0"],
             &["--slip", "icy"],
             &["--seed", "-1"],
+            &["--drive", "-1"],
+            &["--first-turn", "0"],
         ] {
             let e =
                 Args::try_parse_from(std::iter::once("simx-localise").chain(bad.iter().copied()))

@@ -12,10 +12,8 @@ use simx_scenes::GroundTruth;
 pub fn known_map(truth: &GroundTruth, reachable: &[bool]) -> OccupancyMap {
     let spec = truth.spec;
     let size = spec.size();
-    let touches_reachable = |c: usize, r: usize| {
-        size.neighbours8((c, r))
-            .any(|n| reachable[size.index(n)])
-    };
+    let touches_reachable =
+        |c: usize, r: usize| size.neighbours8((c, r)).any(|n| reachable[size.index(n)]);
     let cells = (0..spec.len())
         .map(|i| {
             let (c, r) = (i % spec.cols, i / spec.cols);
@@ -43,7 +41,10 @@ pub fn known_map(truth: &GroundTruth, reachable: &[bool]) -> OccupancyMap {
 /// Unknown cells do not bound it: the map's free space is what is reachable.
 pub fn particle_prior(map: &OccupancyMap, radius: f64) -> OccupancyMap {
     let far_enough = match distance_transform(map) {
-        Ok(d) => d.iter().map(|cells| cells / map.resolution >= radius).collect(),
+        Ok(d) => d
+            .iter()
+            .map(|cells| cells / map.resolution >= radius)
+            .collect(),
         // No occupied cell at all: nothing bounds the free space.
         Err(_) => vec![true; map.cells.len()],
     };
@@ -93,6 +94,10 @@ mod tests {
         let free = |m: &OccupancyMap| m.cells.iter().filter(|c| **c == MapCell::Free).count();
         assert!(free(&prior) < free(&map) && free(&prior) > free(&map) / 2);
         let (c, r) = prior.cell_of([-5.85, 0.0]).unwrap();
-        assert_eq!(prior.cells[r * prior.cols + c], MapCell::Unknown, "next to the wall");
+        assert_eq!(
+            prior.cells[r * prior.cols + c],
+            MapCell::Unknown,
+            "next to the wall"
+        );
     }
 }

@@ -10,6 +10,7 @@
 mod args;
 mod convergence;
 mod known_map;
+mod motion;
 mod report;
 mod starts;
 mod trial;
@@ -20,11 +21,13 @@ use anyhow::Context;
 use clap::Parser;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use simx_estimation::kld::KldSampling;
 use simx_estimation::likelihood::LikelihoodField;
 use simx_estimation::mcl::MclConfig;
 use simx_scenes::{GridSpec, GroundTruth};
 
 use crate::args::Args;
+use crate::motion::Schedule;
 use crate::report::RunId;
 use crate::trial::{run_start, Outcome, Setup};
 
@@ -32,6 +35,10 @@ use crate::trial::{run_start, Outcome, Setup};
 const FIELD_SIGMA: f64 = 0.15;
 /// The likelihood field's share of random returns.
 const FIELD_Z_RAND: f64 = 0.05;
+
+/// KLD-sampling's floor: enough that a second mode keeps a few particles
+/// while the first gathers (AMCL's default floor, 500, loses it more often).
+const MIN_PARTICLES: usize = 3000;
 
 fn main() {
     let args = Args::parse();
@@ -61,18 +68,29 @@ fn run(a: &Args) -> anyhow::Result<()> {
     let half_width = robot.model.footprint_half_extents()[0];
     let prior = known_map::particle_prior(&map, half_width);
     let mut rng = ChaCha8Rng::seed_from_u64(a.seed);
-    let starts =
-        starts::sample_starts(&truth, &reachable, a.clearance, a.starts.into(), &mut rng)?;
+    let starts = starts::sample_starts(&truth, &reachable, a.clearance, a.starts.into(), &mut rng)?;
     let setup = Setup {
         scene: &scene,
         prior: &prior,
         field: &field,
         config: MclConfig {
             particles: a.particles as usize,
+            kld: Some(KldSampling {
+                min_particles: MIN_PARTICLES.min(a.particles as usize),
+                ..KldSampling::default()
+            }),
             ..MclConfig::default()
         },
         max_sim_time: a.max_sim_time,
         update_every: a.update_every.into(),
+        schedule: Schedule {
+            first_turn_s: a.first_turn,
+            drive_m: a.drive,
+            open_half_angle: 15.0f64.to_radians(),
+            open_range_m: 2.0,
+            margin_m: 0.4,
+            half_extents: robot.model.footprint_half_extents(),
+        },
     };
     let id = RunId {
         scene: &scene.name,

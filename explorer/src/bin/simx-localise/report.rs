@@ -127,7 +127,11 @@ mod tests {
         assert_eq!(median(&[]), None);
         assert_eq!(median(&[3.0, 1.0, 2.0]), Some(2.0));
         assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), Some(2.5));
-        let runs = [outcome(Some(4.0), 0.02), outcome(None, 2.0), outcome(Some(6.0), 0.04)];
+        let runs = [
+            outcome(Some(4.0), 0.02),
+            outcome(None, 2.0),
+            outcome(Some(6.0), 0.04),
+        ];
         let id = RunId {
             scene: "s",
             seed: 7,

@@ -98,8 +98,8 @@ mod tests {
         };
         assert_eq!(draw(9), draw(9));
         assert_ne!(draw(9), draw(10));
-        let e = sample_starts(&truth, &reach, 5.0, 1, &mut ChaCha8Rng::seed_from_u64(1))
-            .unwrap_err();
+        let e =
+            sample_starts(&truth, &reach, 5.0, 1, &mut ChaCha8Rng::seed_from_u64(1)).unwrap_err();
         assert!(e.to_string().contains("too little room"), "{e}");
     }
 }

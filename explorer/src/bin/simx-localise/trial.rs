@@ -23,10 +23,7 @@ use simx_scenes::{Pose2, Scene};
 use simx_server::{EmbeddedServer, Pacing, ServerConfig};
 
 use crate::convergence::{is_converged, ConvergenceClock};
-
-/// `youbot_drive`'s `rotVel` while turning: the wheels' clamp (4 rad/s),
-/// about 0.52 rad/s of body turn, as the explorer's scan stage turns.
-const TURN_COMMAND: f64 = 0.4;
+use crate::motion::{ahead, Phase, Schedule, TURN_COMMAND};
 
 /// What every start shares.
 #[derive(Debug, Clone)]
@@ -43,6 +40,8 @@ pub struct Setup<'a> {
     pub max_sim_time: f64,
     /// Scans are weighed every this many steps.
     pub update_every: u64,
+    /// The turn, and the drive after it.
+    pub schedule: Schedule,
 }
 
 /// How one start went.
@@ -70,10 +69,7 @@ pub struct Outcome {
 pub fn run_start(setup: &Setup<'_>, start: Pose2, seed: u64) -> anyhow::Result<Outcome> {
     let wall = Instant::now();
     let mut scene = setup.scene.clone();
-    let robot = scene
-        .robots
-        .first_mut()
-        .context("the scene has no robot")?;
+    let robot = scene.robots.first_mut().context("the scene has no robot")?;
     // The server has no simxSetObjectPosition: the scene's start is the robot's.
     robot.start = start;
     let suffix = robot.name_suffix().to_string();
@@ -125,22 +121,29 @@ fn localise(
     let (mut encoders, base) = (WheelEncoders::new(), Mecanum::default());
     let mut clock = ConvergenceClock::default();
     let mut last = (Pose::default(), 0.0, 0.0);
+    let (way, mut phase, mut command) = (ahead(&base), Phase::Turning, (0.0, TURN_COMMAND));
     for step in 1..=steps {
-        handles = youbot_drive(simx, handles, 0.0, 0.0, TURN_COMMAND)?;
+        handles = youbot_drive(simx, handles, command.0, 0.0, command.1)?;
         vrchk(simx.synchronous_trigger(), false, "simxSynchronousTrigger")?;
+        let mut travel = 0.0;
         if let Some(wheels) = wheel_angles(simx, &handles)? {
             let inc = base.body_motion(encoders.increments(wheels)?);
+            travel = libm::hypot(inc[0], inc[1]);
             mcl.predict(inc, &mut rng)?;
         }
+        let (points, hits) = robot_frame_scan(simx, &handles);
         if step % setup.update_every == 0 {
-            let (points, hits) = robot_frame_scan(simx, &handles);
             mcl.update(&points, &hits, &mut rng)?;
         }
+        let t = step as f64 * dt;
+        let (next, forw_back_vel, rot_vel) =
+            setup.schedule.step(phase, t, (&points, &hits), travel, way);
+        (phase, command) = (next, (forw_back_vel, rot_vel));
         let estimate = mcl.estimate().pose;
         let truth = true_pose(simx, &handles)?;
         let error_m = libm::hypot(estimate[0] - truth[0], estimate[1] - truth[1]);
         let error_deg = angdiff(estimate[2], truth[2]).to_degrees();
-        clock.observe(step as f64 * dt, is_converged(error_m, error_deg));
+        clock.observe(t, is_converged(error_m, error_deg));
         last = (estimate, error_m, error_deg);
     }
     let _ = youbot_drive(simx, handles, 0.0, 0.0, 0.0);
