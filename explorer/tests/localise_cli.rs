@@ -60,6 +60,7 @@ fn two_starts_give_a_line_each_and_a_summary() {
             );
         }
         assert!((line["sim_time_s"].as_f64().unwrap() - 10.0).abs() < 1e-9);
+        assert!(line["collisions"].as_u64().is_some(), "{line}");
         let converged = line["converged"].as_bool().unwrap();
         assert_eq!(converged, line["t_converge_s"].is_number(), "{line}");
         if converged {

@@ -28,6 +28,7 @@ pub fn start_line(id: RunId<'_>, k: usize, o: &Outcome) -> Value {
         "estimate": o.estimate,
         "spread_m": o.spread_m,
         "sim_time_s": o.sim_time_s,
+        "collisions": o.collisions,
         "wall_time_s": o.wall_time_s,
     })
 }
@@ -62,6 +63,8 @@ pub fn summary_line(id: RunId<'_>, outcomes: &[Outcome], wall_time_s: f64) -> Va
         "median_final_error_m": median(&errors),
         "median_final_error_deg": median(&headings),
         "median_wall_time_s": median(&walls),
+        "max_wall_time_s": walls.iter().copied().reduce(f64::max),
+        "collisions": outcomes.iter().map(|o| o.collisions).sum::<u32>(),
         "wall_time_s": wall_time_s,
     })
 }
@@ -92,10 +95,11 @@ pub fn table(id: RunId<'_>, outcomes: &[Outcome], wall_time_s: f64) -> String {
         .as_f64()
         .map_or_else(|| "-".to_string(), |t| format!("{t:.2} s"));
     out += &format!(
-        "{}: {} of {} starts converged (median time {median_t}) in {wall_time_s:.1} s\n",
+        "{}: {} of {} starts converged (median time {median_t}), {} collisions, in {wall_time_s:.1} s\n",
         id.scene,
         s["converged"],
-        outcomes.len()
+        outcomes.len(),
+        s["collisions"]
     );
     out
 }
@@ -118,6 +122,7 @@ mod tests {
             error_deg: -1.0,
             spread_m: 0.05,
             sim_time_s: 30.0,
+            collisions: 1,
             wall_time_s: 0.5,
         }
     }
@@ -141,6 +146,7 @@ mod tests {
         assert_eq!(s["starts"], 3);
         assert_eq!(s["median_t_converge_s"], 5.0);
         assert_eq!(s["median_final_error_m"], 0.04);
+        assert_eq!(s["collisions"], 3);
         let line = start_line(id, 1, &runs[1]);
         assert_eq!(line["converged"], false);
         assert!(line["t_converge_s"].is_null());

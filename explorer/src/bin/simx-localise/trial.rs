@@ -61,6 +61,8 @@ pub struct Outcome {
     pub spread_m: f64,
     /// Simulated seconds run.
     pub sim_time_s: f64,
+    /// Contacts of the robot with the scene (the drive stops short of them).
+    pub collisions: u32,
     /// Wall-clock seconds for the start, server included.
     pub wall_time_s: f64,
 }
@@ -72,7 +74,7 @@ pub fn run_start(setup: &Setup<'_>, start: Pose2, seed: u64) -> anyhow::Result<O
     let robot = scene.robots.first_mut().context("the scene has no robot")?;
     // The server has no simxSetObjectPosition: the scene's start is the robot's.
     robot.start = start;
-    let suffix = robot.name_suffix().to_string();
+    let name = robot.name.clone();
     let server = embedded_server(Arc::new(scene))?;
     let mut simx = Simx::start(
         &server.addr().to_string(),
@@ -81,7 +83,7 @@ pub fn run_start(setup: &Setup<'_>, start: Pose2, seed: u64) -> anyhow::Result<O
         "simx-localise",
     )
     .context("connecting to the embedded server")?;
-    let outcome = localise(&mut simx, setup, &suffix, seed);
+    let outcome = localise(&mut simx, setup, &name, seed);
     simx.finish();
     server.stop().context("stopping the embedded server")?;
     let mut outcome = outcome?;
@@ -100,12 +102,10 @@ fn embedded_server(scene: Arc<Scene>) -> anyhow::Result<EmbeddedServer> {
 }
 
 /// The TRS start-up, then the turn with the filter following it.
-fn localise(
-    simx: &mut Simx,
-    setup: &Setup<'_>,
-    suffix: &str,
-    seed: u64,
-) -> anyhow::Result<Outcome> {
+fn localise(simx: &mut Simx, setup: &Setup<'_>, robot: &str, seed: u64) -> anyhow::Result<Outcome> {
+    let (rc, body) = simx.get_object_handle(robot, OpMode::OneshotWait);
+    vrchk(rc, false, "simxGetObjectHandle")?;
+    let suffix = robot.find('#').map_or("", |i| &robot[i..]);
     vrchk(
         simx.start_simulation(OpMode::OneshotWait),
         false,
@@ -147,6 +147,8 @@ fn localise(
         last = (estimate, error_m, error_deg);
     }
     let _ = youbot_drive(simx, handles, 0.0, 0.0, 0.0);
+    let (rc, collisions) = simx.get_collision_count(body);
+    vrchk(rc, false, "simxGetCollisionCount")?;
     let (estimate, error_m, error_deg) = last;
     Ok(Outcome {
         start: Pose2::default(),
@@ -156,6 +158,7 @@ fn localise(
         error_deg,
         spread_m: mcl.estimate().spread,
         sim_time_s: steps as f64 * dt,
+        collisions: collisions.max(0) as u32,
         wall_time_s: 0.0,
     })
 }
