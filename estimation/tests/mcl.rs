@@ -7,10 +7,12 @@
 //! or 90° off) before a particle near the truth is weighted up. The test
 //! holds the present figure (the run is seeded, so it is exact) so that a
 //! regression shows, and names the target. Starting from 100,000
-//! particles, reduced by KLD-sampling to 3000 as the cloud gathers (what
-//! `simx-localise` runs on the shipped scenes, where it converges in 19
-//! and 20 of 20), also gives 7 of 10 here: this building is more symmetric
-//! than they are, and a turn on one spot cannot tell its mirror poses apart.
+//! particles, reduced by KLD-sampling to 3000 as the cloud gathers (the
+//! filter `simx-localise` runs on the shipped scenes, where with a short
+//! drive after the first turn it converges in 50 of 50 starts of
+//! `thesis_room` and 49 of 50 of `trs_house`), also gives 7 of 10 here,
+//! other starts missing: this building is more symmetric than those, and a
+//! turn on one spot cannot tell its mirror poses apart.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

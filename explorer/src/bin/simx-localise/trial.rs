@@ -1,5 +1,6 @@
 //! One start: a fresh embedded server on the scene with the robot's start
-//! replaced, the robot turning on the spot, and the particle filter fed
+//! replaced, the robot turning on the spot and driving a little
+//! ([`crate::motion`]), and the particle filter fed
 //! each step with the wheel encoders' increment and every k-th step with
 //! the laser scan, through the remote API as `simx-explore --pose` reads
 //! them. The simulator's pose only scores the estimate.
@@ -101,8 +102,9 @@ fn embedded_server(scene: Arc<Scene>) -> anyhow::Result<EmbeddedServer> {
     EmbeddedServer::start(config).context("starting the embedded server")
 }
 
-/// The TRS start-up, then the turn with the filter following it.
-fn localise(simx: &mut Simx, setup: &Setup<'_>, robot: &str, seed: u64) -> anyhow::Result<Outcome> {
+/// The robot's handle, then the TRS start-up (as `simx-explore`'s) in
+/// synchronous mode.
+fn start_robot(simx: &mut Simx, robot: &str) -> anyhow::Result<(i32, YoubotHandles)> {
     let (rc, body) = simx.get_object_handle(robot, OpMode::OneshotWait);
     vrchk(rc, false, "simxGetObjectHandle")?;
     let suffix = robot.find('#').map_or("", |i| &robot[i..]);
@@ -112,8 +114,14 @@ fn localise(simx: &mut Simx, setup: &Setup<'_>, robot: &str, seed: u64) -> anyho
         "simxStartSimulation",
     )?;
     let handles = youbot_init(simx, suffix)?;
-    let mut handles = youbot_hokuyo_init(simx, handles)?;
+    let handles = youbot_hokuyo_init(simx, handles)?;
     vrchk(simx.synchronous(true), false, "simxSynchronous")?;
+    Ok((body, handles))
+}
+
+/// The motion of [`Schedule`], with the filter following it.
+fn localise(simx: &mut Simx, setup: &Setup<'_>, robot: &str, seed: u64) -> anyhow::Result<Outcome> {
+    let (body, mut handles) = start_robot(simx, robot)?;
     let dt = simx.time_step();
     let steps = (setup.max_sim_time / dt).round().max(1.0) as u64;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
