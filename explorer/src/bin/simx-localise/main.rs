@@ -42,12 +42,7 @@ const MIN_PARTICLES: usize = 3000;
 
 fn main() {
     let args = Args::parse();
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn".into()),
-        )
-        .with_writer(std::io::stderr)
-        .init();
+    simx_server::logging::log_to_stderr("warn");
     if let Err(e) = run(&args) {
         eprintln!("simx-localise: {e:#}");
         std::process::exit(2);
