@@ -65,7 +65,7 @@ pub fn run(addr: &str, out: &mut dyn Write) -> Result<SquareRun, Box<dyn std::er
         writeln!(out, "expected failure: {e}")?;
     }
     vrchk(simx.synchronous(true), false, "simxSynchronous")?;
-    let mut h = common::start_youbot_with_hokuyo(&mut simx)?;
+    let mut h = simx_client::trs::start_youbot_with_hokuyo(&mut simx, "")?;
     // One step so that the streams (and the first scan) have values.
     vrchk(simx.synchronous_trigger(), false, "simxSynchronousTrigger")?;
     let first = pose(&mut simx, &h)?;

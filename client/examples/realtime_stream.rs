@@ -44,7 +44,7 @@ pub fn run(
     out: &mut dyn Write,
 ) -> Result<StreamRun, Box<dyn std::error::Error>> {
     let mut simx = Simx::start(addr, true, Duration::from_secs(5), "realtime_stream")?;
-    let mut h = common::start_youbot_with_hokuyo(&mut simx)?;
+    let mut h = simx_client::trs::start_youbot_with_hokuyo(&mut simx, "")?;
     // A signal nobody set: the failure and the server's reason, without vrchk.
     let (rc, _) = simx.get_integer_signal("no_such_signal", OpMode::OneshotWait);
     if !rc.is_ok() {

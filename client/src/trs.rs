@@ -177,6 +177,20 @@ pub fn youbot_init(simx: &mut Simx, suffix: &str) -> Result<YoubotHandles> {
     Ok(h)
 }
 
+/// The opening of a TRS script (ULgRobotics/trs, `youbot/youbot.m`):
+/// `simxStartSimulation`, then `youbot_init` for the robot whose name ends
+/// in `suffix` (`""` for `youBot`, `"#0"` for `youBot#0`) and
+/// `youbot_hokuyo_init`, which starts both Hokuyos streaming.
+pub fn start_youbot_with_hokuyo(simx: &mut Simx, suffix: &str) -> Result<YoubotHandles> {
+    vrchk(
+        simx.start_simulation(OpMode::OneshotWait),
+        false,
+        "simxStartSimulation",
+    )?;
+    let h = youbot_init(simx, suffix)?;
+    youbot_hokuyo_init(simx, h)
+}
+
 /// `youbot_hokuyo_init`: switch the laser to continuous scanning and read
 /// the two sensor poses relative to `youBot_center` once.
 pub fn youbot_hokuyo_init(simx: &mut Simx, mut h: YoubotHandles) -> Result<YoubotHandles> {

@@ -20,6 +20,7 @@
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
+use simx_geometry::cells::GridSize;
 use simx_geometry::Vec2;
 
 use pathfinding::directed::bfs::bfs;
@@ -153,32 +154,9 @@ pub fn rrt(
 
 /// Whether `to` can be reached from `from` through 8-connected free cells.
 fn connected(grid: &Grid, from: Cell, to: Cell) -> bool {
-    let (cols, rows) = (grid.cols() as i64, grid.rows() as i64);
-    let free = |(c, r): (i64, i64)| {
-        c >= 0 && r >= 0 && c < cols && r < rows && !grid.occupied()[(r * cols + c) as usize]
-    };
-    let start = (from.0 as i64, from.1 as i64);
-    let goal = (to.0 as i64, to.1 as i64);
-    bfs(
-        &start,
-        |&(c, r)| {
-            [
-                (-1, -1),
-                (-1, 0),
-                (-1, 1),
-                (0, -1),
-                (0, 1),
-                (1, -1),
-                (1, 0),
-                (1, 1),
-            ]
-            .map(|(dc, dr)| (c + dc, r + dr))
-            .into_iter()
-            .filter(|&n| free(n))
-        },
-        |&n| n == goal,
-    )
-    .is_some()
+    let size = GridSize::new(grid.cols(), grid.rows());
+    let free = |c: &Cell| !grid.occupied()[size.index(*c)];
+    bfs(&from, |&c| size.neighbours8(c).filter(free), |&c| c == to).is_some()
 }
 
 /// The first vertex nearest to `p`.

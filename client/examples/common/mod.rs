@@ -1,6 +1,6 @@
 //! What the TRS-style examples share: their `main` (the server's address
-//! from the command line, the run's error on stderr) and a TRS script's
-//! opening. Not an example itself: Cargo builds only `examples/*.rs`.
+//! from the command line, the run's error on stderr). Not an example
+//! itself: Cargo builds only `examples/*.rs`.
 
 // Each example uses only some of it.
 #![allow(dead_code)]
@@ -8,9 +8,6 @@
 use std::error::Error;
 use std::io::Write;
 use std::process::ExitCode;
-
-use simx_client::trs::{vrchk, youbot_hokuyo_init, youbot_init, YoubotHandles};
-use simx_client::{OpMode, Simx};
 
 /// An example's `main`: `run` against the address of the first argument
 /// ("ip:port", default 127.0.0.1:19998, V-REP's remote API port), its
@@ -29,17 +26,4 @@ pub fn run_main<T>(
             ExitCode::FAILURE
         }
     }
-}
-
-/// The opening of a TRS script (ULgRobotics/trs, `youbot/youbot.m`):
-/// `simxStartSimulation`, then `youbot_init` for the robot `youBot` and
-/// `youbot_hokuyo_init`, which starts both Hokuyos streaming.
-pub fn start_youbot_with_hokuyo(simx: &mut Simx) -> simx_client::Result<YoubotHandles> {
-    vrchk(
-        simx.start_simulation(OpMode::OneshotWait),
-        false,
-        "simxStartSimulation",
-    )?;
-    let h = youbot_init(simx, "")?;
-    youbot_hokuyo_init(simx, h)
 }

@@ -38,7 +38,7 @@ use std::time::Instant;
 
 use rand_chacha::rand_core::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use simx_client::trs::{vrchk, youbot_drive, youbot_hokuyo_init, youbot_init, YoubotHandles};
+use simx_client::trs::{start_youbot_with_hokuyo, vrchk, youbot_drive, YoubotHandles};
 use simx_client::{ClientError, OpMode, Simx};
 use simx_geometry::{dist, Vec2};
 
@@ -159,13 +159,7 @@ impl<'a> Explorer<'a> {
                 scene: simx.scene_name().into(),
             });
         }
-        vrchk(
-            simx.start_simulation(OpMode::OneshotWait),
-            false,
-            "simxStartSimulation",
-        )?;
-        let handles = youbot_init(simx, suffix)?;
-        let handles = youbot_hokuyo_init(simx, handles)?;
+        let handles = start_youbot_with_hokuyo(simx, suffix)?;
         let team = if cfg.avoid_peers {
             Teammates::find(simx, &cfg.robot)?
         } else {

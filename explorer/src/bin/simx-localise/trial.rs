@@ -12,7 +12,7 @@ use anyhow::Context;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use simx_client::trs::{
-    vrchk, youbot_drive, youbot_hokuyo, youbot_hokuyo_init, youbot_init, YoubotHandles,
+    start_youbot_with_hokuyo, vrchk, youbot_drive, youbot_hokuyo, YoubotHandles,
 };
 use simx_client::{OpMode, ReturnCode, Simx};
 use simx_estimation::kinematics::{Mecanum, WheelEncoders};
@@ -108,13 +108,7 @@ fn start_robot(simx: &mut Simx, robot: &str) -> anyhow::Result<(i32, YoubotHandl
     let (rc, body) = simx.get_object_handle(robot, OpMode::OneshotWait);
     vrchk(rc, false, "simxGetObjectHandle")?;
     let suffix = robot.find('#').map_or("", |i| &robot[i..]);
-    vrchk(
-        simx.start_simulation(OpMode::OneshotWait),
-        false,
-        "simxStartSimulation",
-    )?;
-    let handles = youbot_init(simx, suffix)?;
-    let handles = youbot_hokuyo_init(simx, handles)?;
+    let handles = start_youbot_with_hokuyo(simx, suffix)?;
     vrchk(simx.synchronous(true), false, "simxSynchronous")?;
     Ok((body, handles))
 }
