@@ -26,12 +26,18 @@ const SWEEP_STEP: f64 = 2.0 * std::f64::consts::PI / 180.0;
 /// cell (5 cm) nearer than its cell's centre.
 const SWEEP_MARGIN: f64 = 0.05;
 
+/// The youBot footprint's half extents, [`SWEEP_MARGIN`] larger, metres.
+fn swept_half_extents() -> Vec2 {
+    RobotModel::YouBot
+        .footprint_half_extents()
+        .map(|h| h + SWEEP_MARGIN)
+}
+
 /// The points of `points` that the youBot's footprint, inflated by
 /// [`SWEEP_MARGIN`], covers at some heading while turning on the spot at
 /// `pos` from `yaw` by `turn` radians (signed; a full turn is ±2π).
 pub(super) fn swept(pos: Vec2, yaw: f64, turn: f64, points: &[Vec2]) -> Vec<Vec2> {
-    let [hx, hy] = RobotModel::YouBot.footprint_half_extents();
-    let (hx, hy) = (hx + SWEEP_MARGIN, hy + SWEEP_MARGIN);
+    let [hx, hy] = swept_half_extents();
     let reach = libm::hypot(hx, hy);
     let steps = (turn.abs() / SWEEP_STEP).ceil().max(1.0) as usize;
     let headings: Vec<Rotation> = (0..=steps)
@@ -65,8 +71,8 @@ impl Explorer<'_> {
         };
         let pos = self.pose.pos;
         let mut near = self.live_hits()?;
-        let [hx, hy] = RobotModel::YouBot.footprint_half_extents();
-        let reach = libm::hypot(hx + SWEEP_MARGIN, hy + SWEEP_MARGIN);
+        let [hx, hy] = swept_half_extents();
+        let reach = libm::hypot(hx, hy);
         near.extend(occupied_near(&self.map, pos, reach));
         let Some((d, q)) = swept(pos, self.pose.yaw, sweep, &near)
             .into_iter()
