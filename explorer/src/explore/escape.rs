@@ -224,13 +224,23 @@ fn away_from_nearest(map: &OccupancyGrid, near: &[Vec2], pos: Vec2) -> Option<Ve
         .iter()
         .copied()
         .filter(|q| dist(pos, *q) < TURN_CLEARANCE.max(teammate_reach));
-    let (d, q) = occupied_near(map, pos, TURN_CLEARANCE)
-        .chain(points)
+    away_from_closest(pos, occupied_near(map, pos, TURN_CLEARANCE).chain(points))
+        .map(|(direction, _)| direction)
+}
+
+/// The unit world direction from the point of `points` closest to `pos`
+/// (points within 1 μm of it, which give no direction, left out) to `pos`,
+/// and that point's distance, metres.
+pub(super) fn away_from_closest(
+    pos: Vec2,
+    points: impl Iterator<Item = Vec2>,
+) -> Option<(Vec2, f64)> {
+    let (d, q) = points
         .map(|q| (dist(pos, q), q))
         .filter(|(d, _)| *d > 1e-6)
         .min_by(|a, b| a.0.total_cmp(&b.0))?;
     let v = sub(pos, q);
-    Some([v[0] / d, v[1] / d])
+    Some(([v[0] / d, v[1] / d], d))
 }
 
 #[cfg(test)]

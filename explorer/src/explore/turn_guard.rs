@@ -15,7 +15,7 @@ use simx_scenes::RobotModel;
 
 use crate::error::Result;
 
-use super::escape::{Escape, ESCAPE_DISTANCE};
+use super::escape::{away_from_closest, Escape, ESCAPE_DISTANCE};
 use super::plan_map::occupied_near;
 use super::stage::Stage;
 use super::Explorer;
@@ -74,20 +74,15 @@ impl Explorer<'_> {
         let [hx, hy] = swept_half_extents();
         let reach = libm::hypot(hx, hy);
         near.extend(occupied_near(&self.map, pos, reach));
-        let Some((d, q)) = swept(pos, self.pose.yaw, sweep, &near)
-            .into_iter()
-            .map(|q| (dist(pos, q), q))
-            .filter(|(d, _)| *d > 1e-6)
-            .min_by(|a, b| a.0.total_cmp(&b.0))
-        else {
+        let touched = swept(pos, self.pose.yaw, sweep, &near);
+        let Some((away, d)) = away_from_closest(pos, touched.into_iter()) else {
             return Ok(turn);
         };
         tracing::debug!(robot = %self.cfg.robot, x = pos[0], y = pos[1], nearest = d, "a turn would touch: backing away");
         self.record.escapes += 1;
-        let away = sub(pos, q);
         let distance = (reach - d).max(ESCAPE_DISTANCE);
         Ok(Stage::Escape {
-            escape: Escape::new(now, pos, Some([away[0] / d, away[1] / d]), distance),
+            escape: Escape::new(now, pos, Some(away), distance),
             resume: Box::new(turn),
         })
     }
