@@ -5,7 +5,23 @@
 //! obstacles, outside the building).
 
 use simx_estimation::likelihood::{distance_transform, MapCell, OccupancyMap};
-use simx_scenes::GroundTruth;
+use simx_scenes::{GridSpec, GroundTruth, Scene, Vec2};
+
+/// The scene's ground truth at the explorer's grid, and which of its free
+/// cells can be reached from `start` (world metres).
+pub fn ground_truth(scene: &Scene, start: Vec2) -> (GroundTruth, Vec<bool>) {
+    let truth = GroundTruth::rasterise(scene, GridSpec::thesis());
+    let reachable = truth.reachable_free(start);
+    (truth, reachable)
+}
+
+/// [`ground_truth`] of a shipped scene, from its first robot's start.
+#[cfg(test)]
+pub fn shipped(name: &str) -> (GroundTruth, Vec<bool>) {
+    let scene = simx_scenes::builtin(name).unwrap();
+    let s = scene.robots[0].start;
+    ground_truth(&scene, [s.x, s.y])
+}
 
 /// The known map: `reachable` cells free, occupied cells that touch one
 /// (8-neighbourhood) occupied, the rest unknown.
@@ -67,19 +83,10 @@ pub fn particle_prior(map: &OccupancyMap, radius: f64) -> OccupancyMap {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use simx_scenes::GridSpec;
-
-    fn thesis_room() -> (GroundTruth, Vec<bool>) {
-        let scene = simx_scenes::builtin("thesis_room").unwrap();
-        let truth = GroundTruth::rasterise(&scene, GridSpec::thesis());
-        let s = scene.robots[0].start;
-        let reach = truth.reachable_free([s.x, s.y]);
-        (truth, reach)
-    }
 
     #[test]
     fn the_map_is_free_inside_walled_and_unknown_outside() {
-        let (truth, reach) = thesis_room();
+        let (truth, reach) = shipped("thesis_room");
         let map = known_map(&truth, &reach);
         let at = |p: [f64; 2]| {
             let (c, r) = map.cell_of(p).unwrap();

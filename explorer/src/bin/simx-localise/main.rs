@@ -24,7 +24,6 @@ use rand_chacha::ChaCha8Rng;
 use simx_estimation::kld::KldSampling;
 use simx_estimation::likelihood::LikelihoodField;
 use simx_estimation::mcl::MclConfig;
-use simx_scenes::{GridSpec, GroundTruth};
 
 use crate::args::Args;
 use crate::motion::Schedule;
@@ -55,8 +54,7 @@ fn run(a: &Args) -> anyhow::Result<()> {
         .robots
         .first()
         .with_context(|| format!("the scene {:?} has no robot", scene.name))?;
-    let truth = GroundTruth::rasterise(&scene, GridSpec::thesis());
-    let reachable = truth.reachable_free([robot.start.x, robot.start.y]);
+    let (truth, reachable) = known_map::ground_truth(&scene, [robot.start.x, robot.start.y]);
     let map = known_map::known_map(&truth, &reachable);
     let field = LikelihoodField::new(&map, FIELD_SIGMA, FIELD_Z_RAND)
         .context("the known map has no surface to localise against")?;

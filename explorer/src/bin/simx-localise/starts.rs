@@ -58,21 +58,13 @@ pub fn sample_starts(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::known_map::shipped;
     use rand::SeedableRng;
-    use simx_scenes::GridSpec;
-
-    fn room(name: &str) -> (GroundTruth, Vec<bool>) {
-        let scene = simx_scenes::builtin(name).unwrap();
-        let truth = GroundTruth::rasterise(&scene, GridSpec::thesis());
-        let s = scene.robots[0].start;
-        let reach = truth.reachable_free([s.x, s.y]);
-        (truth, reach)
-    }
 
     #[test]
     fn starts_keep_their_clearance_and_stay_reachable() {
         for name in ["thesis_room", "trs_house"] {
-            let (truth, reach) = room(name);
+            let (truth, reach) = shipped(name);
             let mut rng = ChaCha8Rng::seed_from_u64(3);
             let starts = sample_starts(&truth, &reach, 0.6, 200, &mut rng).unwrap();
             assert_eq!(starts.len(), 200);
@@ -92,7 +84,7 @@ mod tests {
 
     #[test]
     fn a_seed_gives_the_same_starts_and_too_much_clearance_is_an_error() {
-        let (truth, reach) = room("thesis_room");
+        let (truth, reach) = shipped("thesis_room");
         let draw = |seed| {
             sample_starts(&truth, &reach, 0.6, 5, &mut ChaCha8Rng::seed_from_u64(seed)).unwrap()
         };
