@@ -5,7 +5,7 @@
 
 use std::time::Instant;
 
-use simx_protocol::{Call, HokuyoScan, OpMode, ReturnCode, Value};
+use simx_protocol::{Call, HokuyoScan, OpMode, PackedF32s, ReturnCode, Value};
 
 use crate::remote::{wrong_kind, Simx};
 
@@ -166,7 +166,11 @@ impl Simx {
         match self.call(Call::ReadVisionSensor { sensor }, mode) {
             (rc, Some(Value::Vision { detection, packets })) => {
                 let sizes = packets.iter().map(|p| p.len() as i32).collect();
-                (rc, detection, packets.concat(), sizes)
+                let mut aux = Vec::with_capacity(packets.iter().map(PackedF32s::len).sum());
+                for p in &packets {
+                    aux.extend(p.iter());
+                }
+                (rc, detection, aux, sizes)
             }
             (rc, _) => (wrong_kind(rc, mode), false, Vec::new(), Vec::new()),
         }

@@ -250,8 +250,10 @@ pub fn compose(a: &Transform, b: &Transform) -> Transform {
     out
 }
 
+#[inline]
 fn apply(t: &Transform, p: [f64; 3]) -> [f64; 3] {
-    [0, 1, 2].map(|i| t[i][0] * p[0] + t[i][1] * p[1] + t[i][2] * p[2] + t[i][3])
+    let row = |r: &[f64; 4]| r[0] * p[0] + r[1] * p[1] + r[2] * p[2] + r[3];
+    [row(&t[0]), row(&t[1]), row(&t[2])]
 }
 
 /// `youbot_hokuyo(vrep, h, opmode, trans)`: the 684 points (3 × n) and their

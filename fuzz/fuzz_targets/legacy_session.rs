@@ -91,7 +91,10 @@ fn result(u: &mut Unstructured<'_>, call: &Call) -> Result<CallResult> {
         } => Value::Bytes(u.arbitrary()?),
         Call::ReadVisionSensor { .. } => Value::Vision {
             detection: u.arbitrary()?,
-            packets: vec![u.arbitrary()?, u.arbitrary()?],
+            packets: vec![
+                u.arbitrary::<Vec<f32>>()?.into(),
+                u.arbitrary::<Vec<f32>>()?.into(),
+            ],
         },
         // A value of the wrong type now and then: the session must refuse it, not panic.
         _ if u.ratio(1, 8)? => Value::Int(1),

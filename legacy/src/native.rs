@@ -7,7 +7,7 @@
 //! appending to a string signal), one arm here changes from "not served"
 //! to a mapping.
 
-use simx_protocol::{Call, CallResult, SignalValue, Value};
+use simx_protocol::{Call, CallResult, PackedF32s, SignalValue, Value};
 
 use crate::ids::{
     BOOLPARAM_WAITING_FOR_TRIGGER, FLOATPARAM_JOINT_VELOCITY, INTPARAM_PROGRAM_VERSION,
@@ -292,24 +292,17 @@ pub(crate) fn quaternion_of_euler([a, b, g]: [f64; 3]) -> [f32; 4] {
 
 /// `simxReadVisionSensor`'s pure data: u8 detection state, i32 packet
 /// count, the i32 value count of each packet, then every value as f32.
-fn vision_pure(detection: bool, packets: &[Vec<f32>]) -> Vec<u8> {
-    let values: usize = packets.iter().map(Vec::len).sum();
+fn vision_pure(detection: bool, packets: &[PackedF32s]) -> Vec<u8> {
+    let values: usize = packets.iter().map(PackedF32s::len).sum();
     let mut out = Vec::with_capacity(5 + 4 * packets.len() + 4 * values);
     out.push(u8::from(detection));
     out.extend_from_slice(&(packets.len() as i32).to_le_bytes());
     for p in packets {
         out.extend_from_slice(&(p.len() as i32).to_le_bytes());
     }
-    // Sized once and filled in place: a scan is 1,385 values, and
-    // pushing them one by one cost more than the rest of the reply.
-    let mut at = out.len();
-    out.resize(at + 4 * values, 0);
+    // The packets are already little-endian f32s: one copy each.
     for p in packets {
-        let slots = out[at..at + 4 * p.len()].chunks_exact_mut(4);
-        for (slot, x) in slots.zip(p) {
-            slot.copy_from_slice(&x.to_le_bytes());
-        }
-        at += 4 * p.len();
+        out.extend_from_slice(p.as_le_bytes());
     }
     out
 }

@@ -124,7 +124,7 @@ fn results(calls: &[Call], seed: u64) -> Vec<CallResult> {
                 } => Value::Bytes(vec![0, 1, 2]),
                 Call::ReadVisionSensor { .. } => Value::Vision {
                     detection: true,
-                    packets: vec![vec![1.0; 15], vec![2.0; 6]],
+                    packets: vec![vec![1.0; 15].into(), vec![2.0; 6].into()],
                 },
                 _ => Value::None,
             })

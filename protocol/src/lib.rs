@@ -15,6 +15,7 @@ pub mod codec;
 pub mod error;
 pub mod message;
 pub mod packed;
+pub mod packed_f32s;
 pub mod signal;
 pub mod types;
 
@@ -24,5 +25,6 @@ pub use codec::{
 };
 pub use error::ProtocolError;
 pub use message::*;
+pub use packed_f32s::PackedF32s;
 pub use signal::{SignalKind, SignalValue};
 pub use types::{OpMode, ReturnCode};

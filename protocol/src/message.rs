@@ -330,8 +330,7 @@ pub enum Value {
         /// Detection state.
         detection: bool,
         /// Auxiliary packets: the 15 default values, then width, height and (x, y, z, d) per point.
-        #[serde(with = "crate::packed::vec_of_vec")]
-        packets: Vec<Vec<f32>>,
+        packets: Vec<crate::PackedF32s>,
     },
     /// A typed Hokuyo scan.
     Hokuyo(HokuyoScan),

@@ -151,7 +151,7 @@ fn replies_round_trip() {
         },
         results: vec![CallResult::Ok(Value::Vision {
             detection: false,
-            packets: vec![vec![1.0; 15], vec![2.0; 1370]],
+            packets: vec![vec![1.0; 15].into(), vec![2.0; 1370].into()],
         })],
         streams: vec![(Call::GetDigest, CallResult::Err("no".into()))],
     });

@@ -78,7 +78,7 @@ fn quaternions_rotate_as_the_euler_angles_they_come_from() {
 
 #[test]
 fn a_vision_result_has_the_layout_remote_api_clients_decode() {
-    let packets = vec![vec![0.5f32; 15], vec![342.0, 1.0, 0.25]];
+    let packets = vec![vec![0.5f32; 15].into(), vec![342.0, 1.0, 0.25].into()];
     let (good, pure) = shape_results(
         Shape::Vision,
         &[ok(Value::Vision {

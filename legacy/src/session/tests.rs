@@ -95,7 +95,7 @@ impl FakeWorld {
             }
             Call::ReadVisionSensor { .. } => Value::Vision {
                 detection: false,
-                packets: vec![vec![0.0; 15], vec![0.5; 6]],
+                packets: vec![vec![0.0; 15].into(), vec![0.5; 6].into()],
             },
             other => return CallResult::Err(format!("fake world: {other:?}")),
         })

@@ -120,7 +120,7 @@ mod tests {
             CallResult::Ok(Value::Hokuyo(scan)),
             CallResult::Ok(Value::Vision {
                 detection: true,
-                packets: vec![vec![1.0; 15], vec![2.0; 1370]],
+                packets: vec![vec![1.0; 15].into(), vec![2.0; 1370].into()],
             }),
             CallResult::Ok(Value::Digest {
                 step: u64::MAX,

@@ -12,35 +12,42 @@
 //! per point in the sensor's frame. `youbot_hokuyo.m` takes a point as an
 //! obstacle when its distance is under 4.9999 m of the 5 m range.
 
-use simx_protocol::Value;
+use simx_protocol::{PackedF32s, Value};
 
 /// The two packets of one sensor from its `points` (sensor frame, metres)
-/// and the laser's `range` (metres): 15 values, then 2 + 4 per point.
+/// and the laser's `range` (metres): 15 values, then 2 + 4 per point,
+/// written straight into their wire form.
 pub(super) fn vision_packets(points: impl ExactSizeIterator<Item = [f64; 4]>, range: f64) -> Value {
     let n = points.len();
     // One pass: the same minimum, maximum, sum (in point order, from −0.0
     // as `Iterator::sum` starts) and detection as one pass each.
     let (mut min, mut max, mut sum) = (f64::INFINITY, f64::NEG_INFINITY, -0.0);
     let mut detection = false;
-    let mut second = vec![0f32; 2 + 4 * n];
-    second[0] = n as f32;
-    second[1] = 1.0;
-    for (out, p) in second[2..].chunks_exact_mut(4).zip(points) {
+    let mut second = PackedF32s::with_capacity(2 + 4 * n);
+    second.push(n as f32);
+    second.push(1.0);
+    for p in points {
         let depth = p[2] / range;
-        min = f64::min(min, depth);
-        max = f64::max(max, depth);
+        // Plain comparisons: depths are finite, and `f64::min`'s NaN
+        // rule costs more than the rest of the loop.
+        if depth < min {
+            min = depth;
+        }
+        if depth > max {
+            max = depth;
+        }
         sum += depth;
         detection |= p[3] < range * 0.99998;
-        out.copy_from_slice(&p.map(|v| v as f32));
+        second.push4(p.map(|v| v as f32));
     }
     let mean = sum / n.max(1) as f64;
     // Depth is the last of each five (intensity, red, green, blue, depth).
-    let mut first = vec![0f32; 15];
+    let mut first = [0f32; 15];
     first[4] = min as f32;
     first[9] = max as f32;
     first[14] = mean as f32;
     Value::Vision {
         detection,
-        packets: vec![first, second],
+        packets: vec![PackedF32s::from(&first[..]), second],
     }
 }

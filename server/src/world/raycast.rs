@@ -92,10 +92,15 @@ impl BeamFan {
         self.dirs[i]
     }
 
-    /// `(sin, cos)` of the angle of beam `i` from its sensor's view axis
+    /// The beam indices of `sensor` (0 or 1).
+    pub fn sensor_beams(&self, sensor: usize) -> std::ops::Range<usize> {
+        sensor * self.per_sensor..(sensor + 1) * self.per_sensor
+    }
+
+    /// `(sin, cos)` of the angles of `beams` from their sensor's view axis
     /// (positive towards the sensor's +x).
-    pub fn delta_sin_cos(&self, i: usize) -> (f64, f64) {
-        self.delta_sin_cos[i]
+    pub fn delta_sin_cos(&self, beams: std::ops::Range<usize>) -> &[(f64, f64)] {
+        &self.delta_sin_cos[beams]
     }
 
     /// Beam index range `[lo, hi]` (within one sensor, one beam of margin

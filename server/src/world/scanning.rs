@@ -89,12 +89,12 @@ impl World {
             let suffix = self.scene.robots[robot].name_suffix();
             Error::NoSensorData(format!("fastHokuyo_sensor{}{suffix}", sensor + 1))
         })?;
-        let m = self.fan.per_sensor();
-        Ok((sensor * m..(sensor + 1) * m).map(move |i| {
-            let d = scan.ranges[i];
-            let (s, c) = self.fan.delta_sin_cos(i);
-            [d * s, 0.0, d * c, d]
-        }))
+        let beams = self.fan.sensor_beams(sensor);
+        let ranges = &scan.ranges[beams.clone()];
+        Ok(ranges
+            .iter()
+            .zip(self.fan.delta_sin_cos(beams))
+            .map(|(&d, &(s, c))| [d * s, 0.0, d * c, d]))
     }
 
     /// Beam end points of the latest scan of `robot` in the world frame (x, y), metres.

@@ -3,7 +3,7 @@
 
 use std::time::Duration;
 
-use simx_protocol::{CallResult, Reply, Value as Native};
+use simx_protocol::{CallResult, PackedF32s, Reply, Value as Native};
 
 use super::Native as NativeStep;
 use crate::cbor::{Value, Writer};
@@ -233,13 +233,13 @@ fn vision(result: Option<&CallResult>) -> Next {
     let Some(CallResult::Ok(Native::Vision { detection, packets })) = result else {
         return Next::Ret(vec![Value::from(-1)]);
     };
-    let floats: usize = packets.iter().map(Vec::len).sum();
+    let floats: usize = packets.iter().map(PackedF32s::len).sum();
     let mut w = Writer::with_capacity(16 + 9 * floats + 9 * packets.len());
     let items = 1 + packets.len().max(2);
     w.map(1).value(&Value::text("ret")).array(items);
     w.value(&Value::from(i32::from(*detection)));
     for p in packets {
-        w.floats(p.iter().map(|&x| f64::from(x)));
+        w.floats(p.iter().map(f64::from));
     }
     for _ in packets.len()..2 {
         w.array(0);

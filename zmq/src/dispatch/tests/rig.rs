@@ -91,7 +91,7 @@ impl FakeSim {
                 sensor: 3 | 4 | 13 | 14,
             } => ok(Native::Vision {
                 detection: true,
-                packets: vec![vec![0.5; 15], vec![342.0, 1.0, 0.1, 0.2]],
+                packets: vec![vec![0.5; 15].into(), vec![342.0, 1.0, 0.1, 0.2].into()],
             }),
             Call::ReadVisionSensor { .. } => CallResult::Err("not a Hokuyo sensor".into()),
             Call::SetSignal { name, value } => {
