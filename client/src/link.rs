@@ -67,6 +67,9 @@ pub(crate) struct Link {
     pub(crate) chunk: Box<[u8]>,
     /// The latest failure a call returned, and the call's key.
     pub(crate) last_failure: Option<(CallKey, CallFailure)>,
+    /// A trigger sent by [`Link::send_trigger`] whose step is not yet
+    /// awaited: its request and when it left.
+    pub(crate) pending_trigger: Option<(u64, Instant)>,
 }
 
 /// Bytes asked of the socket per read.
@@ -417,9 +420,14 @@ impl Link {
             return self.pump().map(|_| true);
         }
         let seq = self.send_outbox()?;
-        let sent_at = Instant::now();
+        self.await_reply(seq, Instant::now())
+    }
+
+    /// Wait for the reply to request `seq`, sent at `sent_at`; it may have
+    /// come in already (taken by a pump in between). Ok(false) on time-out.
+    pub(crate) fn await_reply(&mut self, seq: u64, sent_at: Instant) -> Result<bool> {
         let deadline = sent_at + self.timeout;
-        loop {
+        while self.sent.contains_key(&seq) {
             let frame = match self.read_server_frame(Some(deadline)) {
                 Ok(Some(f)) => f,
                 Ok(None) => return Ok(false),
@@ -428,18 +436,16 @@ impl Link {
                     return Err(e);
                 }
             };
-            let got = self.absorb(frame);
+            self.absorb(frame);
             if self.lost.is_some() {
                 return Err(ClientError::Disconnected(
                     self.lost.clone().unwrap_or_default(),
                 ));
             }
-            if got == Some(seq) {
-                self.last_poll = Instant::now();
-                self.wait_estimate = (self.wait_estimate * 3 + sent_at.elapsed()) / 4;
-                return Ok(true);
-            }
         }
+        self.last_poll = Instant::now();
+        self.wait_estimate = (self.wait_estimate * 3 + sent_at.elapsed()) / 4;
+        Ok(true)
     }
 
     /// Note a failure of `call` (on this connection and this thread) and return its code.
@@ -513,15 +519,7 @@ impl Link {
         let name = remapi_name(&call);
         let key = call.key();
         if self.stream.is_none() && !matches!(mode, OpMode::Buffer | OpMode::Remove) {
-            // Closed by `finish`: not connected. Lost (whoever noticed it
-            // first, this call or the communication thread): a local error.
-            let code = if self.finished {
-                ReturnCode::INITIALIZE_ERROR.with(ReturnCode::LOCAL_ERROR)
-            } else {
-                ReturnCode::LOCAL_ERROR
-            };
-            let reason = self.unusable_reason();
-            return self.fail(key, name, code, reason);
+            return self.fail_unconnected(key, name);
         }
         if matches!(mode, OpMode::Buffer | OpMode::Remove) && self.pump().is_err() {
             let reason = self.unusable_reason();
@@ -560,15 +558,8 @@ impl Link {
         }
         self.outbox.push(command);
         if mode == OpMode::OneshotWait {
-            return match self.flush(true) {
-                Ok(true) => self.lookup(&key, true, name),
-                Ok(false) => {
-                    let reason = format!("no reply within the time-out ({:?})", self.timeout);
-                    let code = ReturnCode::TIMEOUT.with(ReturnCode::NOVALUE);
-                    self.fail(key, name, code, reason)
-                }
-                Err(e) => self.fail(key, name, ReturnCode::LOCAL_ERROR, e.to_string()),
-            };
+            let waited = self.flush(true);
+            return self.waited_result(key, name, waited);
         }
         if !self.paused {
             if let Err(e) = self.flush(false) {
@@ -580,6 +571,80 @@ impl Link {
             return (ReturnCode::OK, None);
         }
         self.lookup(&key, false, name)
+    }
+
+    /// Closed by `finish`: not connected. Lost (whoever noticed it first,
+    /// this call or the communication thread): a local error.
+    fn fail_unconnected(
+        &mut self,
+        key: CallKey,
+        name: &'static str,
+    ) -> (ReturnCode, Option<Value>) {
+        let code = if self.finished {
+            ReturnCode::INITIALIZE_ERROR.with(ReturnCode::LOCAL_ERROR)
+        } else {
+            ReturnCode::LOCAL_ERROR
+        };
+        let reason = self.unusable_reason();
+        self.fail(key, name, code, reason)
+    }
+
+    /// The result of a blocking call once its wait for the reply ended.
+    fn waited_result(
+        &mut self,
+        key: CallKey,
+        name: &'static str,
+        waited: Result<bool>,
+    ) -> (ReturnCode, Option<Value>) {
+        match waited {
+            Ok(true) => self.lookup(&key, true, name),
+            Ok(false) => {
+                let reason = format!("no reply within the time-out ({:?})", self.timeout);
+                let code = ReturnCode::TIMEOUT.with(ReturnCode::NOVALUE);
+                self.fail(key, name, code, reason)
+            }
+            Err(e) => self.fail(key, name, ReturnCode::LOCAL_ERROR, e.to_string()),
+        }
+    }
+
+    /// The first half of a blocking `simxSynchronousTrigger`: send it (with
+    /// everything queued) and return without waiting for the step.
+    pub(crate) fn send_trigger(&mut self) -> ReturnCode {
+        const NAME: &str = "simxSynchronousTrigger";
+        let key = Call::SynchronousTrigger.key();
+        if self.stream.is_none() {
+            return self.fail_unconnected(key, NAME).0;
+        }
+        if self.pending_trigger.is_some() {
+            let reason = "the trigger sent before has not been awaited".to_string();
+            return self.fail(key, NAME, ReturnCode::LOCAL_ERROR, reason).0;
+        }
+        self.outbox.push(Command {
+            call: Call::SynchronousTrigger,
+            mode: WireMode::Once,
+        });
+        match self.send_outbox() {
+            Ok(seq) => {
+                self.pending_trigger = Some((seq, Instant::now()));
+                ReturnCode::OK
+            }
+            Err(e) => {
+                self.fail(key, NAME, ReturnCode::LOCAL_ERROR, e.to_string())
+                    .0
+            }
+        }
+    }
+
+    /// The second half: wait for the step of the trigger [`Link::send_trigger`] sent.
+    pub(crate) fn await_trigger(&mut self) -> ReturnCode {
+        const NAME: &str = "simxSynchronousTrigger";
+        let key = Call::SynchronousTrigger.key();
+        let Some((seq, sent_at)) = self.pending_trigger.take() else {
+            let reason = "no trigger was sent to await".to_string();
+            return self.fail(key, NAME, ReturnCode::LOCAL_ERROR, reason).0;
+        };
+        let waited = self.await_reply(seq, sent_at);
+        self.waited_result(key, NAME, waited).0
     }
 
     pub(crate) fn pause_communication(&mut self, pause: bool) -> ReturnCode {

@@ -158,6 +158,7 @@ impl Simx {
             streaming: false,
             chunk: vec![0; READ_CHUNK].into_boxed_slice(),
             last_failure: None,
+            pending_trigger: None,
         };
         link.send_frame(&ClientFrame::Hello {
             protocol: PROTOCOL_NAME.into(),
@@ -317,6 +318,31 @@ impl Simx {
             crate::failure::clear_on_this_thread();
         }
         (rc, value)
+    }
+
+    /// No remApi counterpart (simx's own): [`Simx::synchronous_trigger`]
+    /// in two halves. This one sends the trigger, with everything queued,
+    /// and returns at once, so that the program can work while the server
+    /// steps; [`Simx::await_synchronous_trigger`] then waits for the step.
+    /// The pair gives the same replies, streams and return code as one
+    /// `synchronous_trigger`. A second send before the await is a local
+    /// error, and so is an await with nothing sent.
+    pub fn send_synchronous_trigger(&mut self) -> ReturnCode {
+        let rc = self.link().send_trigger();
+        if rc == ReturnCode::OK {
+            crate::failure::clear_on_this_thread();
+        }
+        rc
+    }
+
+    /// The second half of [`Simx::send_synchronous_trigger`]: wait for the
+    /// step (up to the connection's time-out).
+    pub fn await_synchronous_trigger(&mut self) -> ReturnCode {
+        let rc = self.link().await_trigger();
+        if rc == ReturnCode::OK {
+            crate::failure::clear_on_this_thread();
+        }
+        rc
     }
 
     /// `simxPauseCommunication`: while paused, nothing is sent and calls

@@ -183,7 +183,11 @@ mod tests {
         struct New(Vec<PackedF32s>);
         let packets = vec![vec![], vec![1.0, f32::MIN, 3.5], vec![0.25; 1370]];
         let old = crate::encode_frame(&Old(packets.clone())).unwrap();
-        let new = crate::encode_frame(&New(packets.iter().cloned().map(PackedF32s::from).collect()));
+        let new = crate::encode_frame(&New(packets
+            .iter()
+            .cloned()
+            .map(PackedF32s::from)
+            .collect()));
         assert_eq!(old, new.unwrap());
         let (back, used): (New, usize) = crate::try_decode(&old).unwrap().unwrap();
         assert_eq!(used, old.len());
@@ -205,7 +209,13 @@ mod tests {
     #[test]
     fn equality_is_that_of_floats() {
         assert_eq!(PackedF32s::from(vec![0.0]), PackedF32s::from(vec![-0.0]));
-        assert_ne!(PackedF32s::from(vec![f32::NAN]), PackedF32s::from(vec![f32::NAN]));
-        assert_ne!(PackedF32s::from(vec![1.0]), PackedF32s::from(vec![1.0, 1.0]));
+        assert_ne!(
+            PackedF32s::from(vec![f32::NAN]),
+            PackedF32s::from(vec![f32::NAN])
+        );
+        assert_ne!(
+            PackedF32s::from(vec![1.0]),
+            PackedF32s::from(vec![1.0, 1.0])
+        );
     }
 }

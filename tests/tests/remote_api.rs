@@ -234,6 +234,72 @@ fn trs_helpers_drive_and_scan_in_lockstep() {
     assert_eq!([p[0], p[1]], [0.0, 0.0], "stop restores the start pose");
 }
 
+/// Drive `steps` steps forward, each with one trigger (`split`: sent,
+/// then a buffer read and a ping-free wait, then awaited), and return the
+/// scan and the pose after them.
+fn drive_with_triggers(split: bool, steps: u32) -> (Vec<[f64; 3]>, [f64; 3], u64) {
+    let server = spawn_server("empty_room");
+    let mut c = connect(&server, "split");
+    assert_eq!(c.start_simulation(OpMode::OneshotWait), ReturnCode::OK);
+    let h = youbot_init(&mut c, "").unwrap();
+    let mut h = youbot_hokuyo_init(&mut c, h).unwrap();
+    assert_eq!(c.synchronous(true), ReturnCode::OK);
+    for _ in 0..steps {
+        h = youbot_drive(&mut c, h, -0.2, 0.1, 0.3).unwrap();
+        if split {
+            assert_eq!(c.send_synchronous_trigger(), ReturnCode::OK);
+            // Work between the halves: the previous step's buffers are still there.
+            let (rc, _) = c.get_object_position(h.reference, -1, OpMode::Buffer);
+            assert_eq!(rc, ReturnCode::OK);
+            assert_eq!(c.await_synchronous_trigger(), ReturnCode::OK);
+        } else {
+            assert_eq!(c.synchronous_trigger(), ReturnCode::OK);
+        }
+    }
+    let (pts, _) = youbot_hokuyo(&mut c, &h, OpMode::Buffer, None);
+    let (_, p) = c.get_object_position(h.reference, -1, OpMode::Buffer);
+    (pts, p, c.get_in_message_info().unwrap().step)
+}
+
+#[test]
+fn a_trigger_sent_and_awaited_in_two_halves_steps_as_one_trigger_does() {
+    let whole = drive_with_triggers(false, 30);
+    let halves = drive_with_triggers(true, 30);
+    assert_eq!(whole.2, 30);
+    assert_eq!(halves, whole, "same steps, pose and scan, bit for bit");
+}
+
+#[test]
+fn trigger_halves_out_of_order_are_local_errors_and_the_connection_stays_usable() {
+    let server = spawn_server("empty_room");
+    let mut c = connect(&server, "split");
+    assert_eq!(c.start_simulation(OpMode::OneshotWait), ReturnCode::OK);
+    assert_eq!(c.synchronous(true), ReturnCode::OK);
+    assert_eq!(c.await_synchronous_trigger(), ReturnCode::LOCAL_ERROR);
+    assert!(c
+        .last_failure()
+        .unwrap()
+        .reason
+        .contains("no trigger was sent"));
+    assert_eq!(c.send_synchronous_trigger(), ReturnCode::OK);
+    assert_eq!(c.send_synchronous_trigger(), ReturnCode::LOCAL_ERROR);
+    assert!(c
+        .last_failure()
+        .unwrap()
+        .reason
+        .contains("not been awaited"));
+    assert_eq!(c.await_synchronous_trigger(), ReturnCode::OK);
+    assert_eq!(c.synchronous_trigger(), ReturnCode::OK);
+    assert_eq!(c.get_in_message_info().unwrap().step, 2);
+    // A long gap between the halves, as a program working: the
+    // communication thread may take the reply in first, and the await
+    // still finds it.
+    assert_eq!(c.send_synchronous_trigger(), ReturnCode::OK);
+    std::thread::sleep(Duration::from_millis(200));
+    assert_eq!(c.await_synchronous_trigger(), ReturnCode::OK);
+    assert_eq!(c.get_in_message_info().unwrap().step, 3);
+}
+
 #[test]
 fn handshake_mismatch_and_garbage_get_clear_errors() {
     let server = spawn_server("empty_room");

@@ -197,7 +197,7 @@ impl Explorer<'_> {
     fn way_out(&mut self) -> Result<Option<Vec2>> {
         let mut near = self.live_hits()?;
         near.extend(self.team.positions(self.simx));
-        Ok(away_from_nearest(&self.map, &near, self.pose.pos))
+        Ok(away_from_nearest(self.map.grid(), &near, self.pose.pos))
     }
 
     /// This step's laser hits, world metres.

@@ -19,6 +19,7 @@ mod drive;
 mod escape;
 mod estimator;
 mod grid_planner;
+mod live_map;
 mod picture;
 mod plan;
 mod plan_map;
@@ -117,7 +118,8 @@ pub struct Explorer<'a> {
     handles: YoubotHandles,
     team: Teammates,
     rng: ChaCha8Rng,
-    map: OccupancyGrid,
+    /// The map, with the scan whose mapping waits for the next step.
+    map: live_map::LiveMap,
     /// The thesis's meshgrid of candidate targets.
     mesh: Vec<Vec2>,
     /// The simulation's time step, seconds.
@@ -133,8 +135,6 @@ pub struct Explorer<'a> {
     failures: usize,
     /// Grid mode: targets visited or failed, not chosen again.
     visited: Vec<Vec2>,
-    /// Grid mode: every cell a laser hit has marked.
-    hits: walls::HitMemory,
     motion: MotionWatch,
     progress: ProgressWatch,
     /// Escapes since the loop last ended a step choosing a target.
@@ -175,7 +175,7 @@ impl<'a> Explorer<'a> {
             handles,
             team,
             rng: ChaCha8Rng::seed_from_u64(cfg.seed),
-            map: OccupancyGrid::new(cfg.grid),
+            map: live_map::LiveMap::new(OccupancyGrid::new(cfg.grid), cfg.keep_hits),
             mesh: thesis_mesh(&cfg.grid, cfg.mesh_step),
             dt,
             stage: Stage::Scan(Sweep::Start),
@@ -185,7 +185,6 @@ impl<'a> Explorer<'a> {
             previous_yaw: 0.0,
             failures: 0,
             visited: Vec::new(),
-            hits: walls::HitMemory::default(),
             motion: MotionWatch::default(),
             progress: ProgressWatch::default(),
             target_escapes: 0,
@@ -234,7 +233,7 @@ impl<'a> Explorer<'a> {
             stage: self.stage.name(),
             steps: self.record.steps,
             sim_time_s: self.sim_time(),
-            map: &self.map,
+            map: self.map.settled(),
             reachable: self.cfg.truth.as_ref().map(|(_, r)| r.as_slice()),
         }
     }
@@ -308,7 +307,13 @@ impl<'a> Explorer<'a> {
         } = self.command;
         let handles = std::mem::take(&mut self.handles);
         self.handles = youbot_drive(self.simx, handles, forw_back_vel, left_right_vel, rot_vel)?;
-        let rc = self.simx.synchronous_trigger();
+        // The scan's mapping and the score run while the server steps.
+        let mut rc = self.simx.send_synchronous_trigger();
+        if rc.is_ok() {
+            self.map.settle();
+            self.score_coverage(self.record.steps + 1);
+            rc = self.simx.await_synchronous_trigger();
+        }
         self.check_connection()?;
         vrchk(rc, false, "simxSynchronousTrigger")?;
         self.record.steps += 1;
@@ -327,14 +332,19 @@ impl<'a> Explorer<'a> {
                 estimate,
             });
         }
+        Ok(())
+    }
+
+    /// Every 20th step, the coverage after step `step` (scored against the
+    /// ground truth, when the run has one), on the map as it is now.
+    fn score_coverage(&mut self, step: u64) {
         if let Some((_, reach)) = &self.cfg.truth {
-            if self.record.steps % 20 == 0 {
-                self.record
-                    .coverage_curve
-                    .push((t, coverage(&self.map, reach)));
+            if step % 20 == 0 {
+                let t = step as f64 * self.dt;
+                let covered = coverage(self.map.grid(), reach);
+                self.record.coverage_curve.push((t, covered));
             }
         }
-        Ok(())
     }
 
     /// Stop the robot, read the world's digest and contacts, and report.
@@ -348,10 +358,10 @@ impl<'a> Explorer<'a> {
         if let Some((_, reach)) = &self.cfg.truth {
             record
                 .coverage_curve
-                .push((sim_time_s, coverage(&self.map, reach)));
+                .push((sim_time_s, coverage(self.map.grid(), reach)));
         }
         Exploration {
-            map: self.map,
+            map: self.map.into_grid(),
             finished,
             sim_time_s,
             wall_time_s: self.wall.elapsed().as_secs_f64(),

@@ -95,7 +95,7 @@ impl Explorer<'_> {
 
     fn send_picture(&mut self) {
         self.picture.sent_at = Some(self.sim_time());
-        let bytes = match picture_of(&self.map, &self.picture).encode() {
+        let bytes = match picture_of(self.map.grid(), &self.picture).encode() {
             Ok(bytes) => bytes,
             Err(e) => return warn!(error = %e, "map picture not sent"),
         };

@@ -33,7 +33,8 @@ impl Explorer<'_> {
         // A new plan for the same target, after a teammate or a contact
         // stopped the robot, builds its own map.
         // Grid mode's clearance field, made once for the planning map and the planner.
-        let clearance = (self.cfg.frontier == FrontierRule::Grid).then(|| Clearance::of(&self.map));
+        let clearance =
+            (self.cfg.frontier == FrontierRule::Grid).then(|| Clearance::of(self.map.grid()));
         let plan_map = match chosen_on {
             Some(map) => map,
             None => self.fresh_plan_map(clearance.as_ref()),
@@ -62,7 +63,15 @@ impl Explorer<'_> {
         self.record.plan_time.add(planning.elapsed().as_secs_f64());
         if let Some(dir) = &self.cfg.plot_dir {
             let path = found.as_ref().ok().and_then(|p| p.as_deref());
-            plot_plan(dir, self.record.plans, &self.map, &prm, path, pos, target)?;
+            plot_plan(
+                dir,
+                self.record.plans,
+                self.map.grid(),
+                &prm,
+                path,
+                pos,
+                target,
+            )?;
         }
         let shown = found.as_ref().ok().and_then(|p| p.as_deref());
         self.show_plan(target, &prm, shown);
@@ -93,8 +102,8 @@ impl Explorer<'_> {
     fn fresh_plan_map(&mut self, clearance: Option<&Clearance>) -> OccupancyGrid {
         let pos = self.pose.pos;
         let mut fresh = match clearance {
-            None => self.map.inflated(self.cfg.plan_inflation),
-            Some(clearance) => grid_plan_map(&self.map, clearance, pos),
+            None => self.map.grid().inflated(self.cfg.plan_inflation),
+            Some(clearance) => grid_plan_map(self.map.grid(), clearance, pos),
         };
         let teammates = self.team.positions(self.simx);
         block_peers(&mut fresh, &teammates, pos, self.cfg);

@@ -8,8 +8,8 @@ use simx_client::OpMode;
 use simx_geometry::angdiff;
 
 use crate::error::Result;
-use crate::mapping::Cell;
 
+use super::live_map::PendingScan;
 use super::stage::{Stage, Sweep};
 use super::teammates::on_footprint;
 use super::Explorer;
@@ -60,30 +60,25 @@ impl Explorer<'_> {
     /// (except hits on a teammate, which is not a wall); and the hits of
     /// earlier scans stay occupied unless `keep_hits` is off (see
     /// [`super::walls`]).
+    ///
+    /// The reads happen now; the mapping waits for the step's trigger
+    /// ([`super::live_map`]).
     fn map_scan(&mut self, p: [f64; 3], e: [f64; 3]) {
         let pos = self.pose.pos;
         let trf = transform(p, e);
         let (pts, contacts) = youbot_hokuyo(self.simx, &self.handles, OpMode::Buffer, Some(&trf));
-        let mut poly = Vec::with_capacity(pts.len() + 2);
-        poly.push(pos);
-        poly.extend(pts.iter().map(|q| [q[0], q[1]]));
-        poly.push(pos);
-        self.map.fill_polygon_free(&poly);
-        let keep = self.cfg.keep_hits;
-        if keep {
-            self.hits.restore(&mut self.map);
-        }
+        let mut polygon = Vec::with_capacity(pts.len() + 2);
+        polygon.push(pos);
+        polygon.extend(pts.iter().map(|q| [q[0], q[1]]));
+        polygon.push(pos);
         let teammates = self.team.frames(self.simx);
-        for (q, hit) in pts.iter().zip(&contacts) {
-            let q = [q[0], q[1]];
-            if !*hit || teammates.iter().any(|f| on_footprint(f, q)) {
-                continue;
-            }
-            if keep {
-                self.hits.mark(&mut self.map, q);
-            } else {
-                self.map.set(q, Cell::Occupied);
-            }
-        }
+        let hits = pts
+            .iter()
+            .zip(&contacts)
+            .filter(|(_, hit)| **hit)
+            .map(|(q, _)| [q[0], q[1]])
+            .filter(|&q| !teammates.iter().any(|f| on_footprint(f, q)))
+            .collect();
+        self.map.defer(PendingScan { polygon, hits });
     }
 }

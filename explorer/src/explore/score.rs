@@ -6,16 +6,18 @@ use crate::mapping::{Cell, OccupancyGrid};
 
 /// Share of `reachable` cells the map marks free.
 pub fn coverage(map: &OccupancyGrid, reachable: &[bool]) -> f64 {
-    let total = reachable.iter().filter(|r| **r).count();
+    // Sums of 0s and 1s rather than filtered counts: the compiler turns
+    // them into vector code, and the explorer scores every 20 steps.
+    let total: usize = reachable.iter().map(|&r| usize::from(r)).sum();
     if total == 0 {
         return 0.0;
     }
-    let covered = map
+    let covered: usize = map
         .cells()
         .iter()
         .zip(reachable)
-        .filter(|(c, r)| **r && **c == Cell::Free)
-        .count();
+        .map(|(&c, &r)| usize::from(r & (c == Cell::Free)))
+        .sum();
     covered as f64 / total as f64
 }
 

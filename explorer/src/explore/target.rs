@@ -35,7 +35,7 @@ impl Explorer<'_> {
         if wait.is_some_and(|w| now < w.retry_at) {
             return Stage::Target(wait);
         }
-        let inflated = self.map.inflated(self.cfg.target_inflation);
+        let inflated = self.map.grid().inflated(self.cfg.target_inflation);
         let choice = match self.cfg.frontier {
             FrontierRule::Thesis => Choice {
                 target: self.thesis_target(&inflated),
@@ -98,8 +98,8 @@ impl Explorer<'_> {
     /// without them.
     fn grid_choice(&mut self, inflated: &OccupancyGrid) -> Choice {
         let pos = self.pose.pos;
-        let clearance = Clearance::of(&self.map);
-        let mut plan = grid_plan_map(&self.map, &clearance, pos);
+        let clearance = Clearance::of(self.map.grid());
+        let mut plan = grid_plan_map(self.map.grid(), &clearance, pos);
         let teammates = self.team.positions(self.simx);
         let unblocked = (!teammates.is_empty()).then(|| plan.clone());
         block_peers(&mut plan, &teammates, pos, self.cfg);

@@ -73,7 +73,7 @@ impl Explorer<'_> {
         let mut near = self.live_hits()?;
         let [hx, hy] = swept_half_extents();
         let reach = libm::hypot(hx, hy);
-        near.extend(occupied_near(&self.map, pos, reach));
+        near.extend(occupied_near(self.map.grid(), pos, reach));
         let touched = swept(pos, self.pose.yaw, sweep, &near);
         let Some((away, d)) = away_from_closest(pos, touched.into_iter()) else {
             return Ok(turn);
