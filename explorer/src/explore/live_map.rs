@@ -8,11 +8,18 @@
 //! ([`Explorer::drive_and_step`](super::Explorer)). The map is reached only
 //! through [`LiveMap::grid`], which maps a waiting scan first, so every decision sees the map it would have seen with the
 //! scan mapped at once: the same maps, plans and digests, in less time.
+//!
+//! It also keeps grid mode's clearance field of the map
+//! ([`LiveMap::clearance`]), made again only once the map has changed: the
+//! target choice and the plan that follows it share one.
+
+use std::rc::Rc;
 
 use simx_geometry::Vec2;
 
 use crate::mapping::{Cell, OccupancyGrid};
 
+use super::clearance::Clearance;
 use super::walls::HitMemory;
 
 /// A scan to be mapped: the thesis's update (see [`super::scan`]).
@@ -33,6 +40,10 @@ pub(super) struct LiveMap {
     /// Whether remembered hits stay occupied (`ExploreConfig::keep_hits`).
     keep_hits: bool,
     pending: Option<PendingScan>,
+    /// Scans mapped so far: the map's version.
+    mapped: u64,
+    /// The clearance field and the version it was made for.
+    clearance: Option<(u64, Rc<Clearance>)>,
 }
 
 impl LiveMap {
@@ -43,6 +54,8 @@ impl LiveMap {
             memory: HitMemory::default(),
             keep_hits,
             pending: None,
+            mapped: 0,
+            clearance: None,
         }
     }
 
@@ -66,6 +79,20 @@ impl LiveMap {
         &self.grid
     }
 
+    /// The clearance field of the map, with every scan mapped: the one
+    /// made before when the map has not changed since.
+    pub fn clearance(&mut self) -> Rc<Clearance> {
+        self.settle();
+        match &self.clearance {
+            Some((version, field)) if *version == self.mapped => field.clone(),
+            _ => {
+                let field = Rc::new(Clearance::of(&self.grid));
+                self.clearance = Some((self.mapped, field.clone()));
+                field
+            }
+        }
+    }
+
     /// The map as it stands, for readers that cannot settle it (an
     /// observer between steps, when no scan waits).
     pub fn settled(&self) -> &OccupancyGrid {
@@ -82,6 +109,7 @@ impl LiveMap {
     /// The thesis's map update: free inside the polygon, then the hits
     /// occupied (and the remembered ones again, unless `keep_hits` is off).
     fn apply(&mut self, scan: &PendingScan) {
+        self.mapped += 1;
         self.grid.fill_polygon_free(&scan.polygon);
         if self.keep_hits {
             self.memory.restore(&mut self.grid);
@@ -128,6 +156,28 @@ mod tests {
             let grid = deferred.into_grid();
             assert_eq!(grid.digest(), at_once.grid.digest(), "keep_hits {keep}");
             assert!(grid.counts().2 > 0, "some hits are marked");
+        }
+    }
+
+    #[test]
+    fn the_clearance_field_is_made_again_only_after_a_scan() {
+        let empty = OccupancyGrid::new(GridSpec::new([0.0, 0.0], 3.0, 2.0, 10.0));
+        let mut map = LiveMap::new(empty, true);
+        map.defer(scan(0.0));
+        let first = map.clearance();
+        assert!(
+            Rc::ptr_eq(&first, &map.clearance()),
+            "unchanged map: the same field"
+        );
+        map.defer(scan(1.0));
+        let second = map.clearance();
+        assert!(!Rc::ptr_eq(&first, &second), "a new scan: a new field");
+        let fresh = Clearance::of(map.grid());
+        let cells = map.grid().spec;
+        for r in 0..cells.rows {
+            for c in 0..cells.cols {
+                assert_eq!(second.passable(c, r), fresh.passable(c, r));
+            }
         }
     }
 }

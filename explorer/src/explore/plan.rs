@@ -33,15 +33,14 @@ impl Explorer<'_> {
         // A new plan for the same target, after a teammate or a contact
         // stopped the robot, builds its own map.
         // Grid mode's clearance field, made once for the planning map and the planner.
-        let clearance =
-            (self.cfg.frontier == FrontierRule::Grid).then(|| Clearance::of(self.map.grid()));
+        let clearance = (self.cfg.frontier == FrontierRule::Grid).then(|| self.map.clearance());
         let plan_map = match chosen_on {
             Some(map) => map,
-            None => self.fresh_plan_map(clearance.as_ref()),
+            None => self.fresh_plan_map(clearance.as_deref()),
         };
         // Wall time around the planner call only: reported, never acted on.
         let planning = Instant::now();
-        let (prm, found) = match (self.cfg.planner, clearance.as_ref()) {
+        let (prm, found) = match (self.cfg.planner, clearance.as_deref()) {
             (PlannerChoice::Prm, _) => {
                 let prm = Prm::build(
                     &plan_map,

@@ -98,7 +98,7 @@ impl Explorer<'_> {
     /// without them.
     fn grid_choice(&mut self, inflated: &OccupancyGrid) -> Choice {
         let pos = self.pose.pos;
-        let clearance = Clearance::of(self.map.grid());
+        let clearance = self.map.clearance();
         let mut plan = grid_plan_map(self.map.grid(), &clearance, pos);
         let teammates = self.team.positions(self.simx);
         let unblocked = (!teammates.is_empty()).then(|| plan.clone());
