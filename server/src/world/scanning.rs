@@ -11,6 +11,15 @@ use super::raycast::Primitive;
 use super::{Scan, World};
 use crate::error::{Error, Result};
 
+/// One fastHokuyo sensor's half of a scan ([`World::sensor_beams`]).
+#[derive(Debug, Clone, Copy)]
+pub struct SensorBeams<'a> {
+    /// Distance per beam from the sensor origin, metres (the range where nothing was hit).
+    pub ranges: &'a [f64],
+    /// `(sin, cos)` of each beam's angle from the sensor's view axis.
+    pub sin_cos: &'a [(f64, f64)],
+}
+
 impl World {
     /// Take a scan for robot `i` now (also called by [`World::step`] when the Hokuyo is on).
     pub fn scan_robot(&mut self, i: usize) {
@@ -84,17 +93,28 @@ impl World {
         robot: usize,
         sensor: usize,
     ) -> Result<impl ExactSizeIterator<Item = [f64; 4]> + '_> {
+        let beams = self.sensor_beams(robot, sensor)?;
+        Ok(beams
+            .ranges
+            .iter()
+            .zip(beams.sin_cos)
+            .map(|(&d, &(s, c))| [d * s, 0.0, d * c, d]))
+    }
+
+    /// One sensor's half of the latest scan of `robot`: its ranges and the
+    /// sines and cosines of its beams, from which
+    /// [`World::sensor_points`] follow (`[d·sin, 0, d·cos, d]`).
+    pub fn sensor_beams(&self, robot: usize, sensor: usize) -> Result<SensorBeams<'_>> {
         let scan = self.robots[robot].scan.as_ref().ok_or_else(|| {
             // Named as the client knows it: the sensor, not its robot.
             let suffix = self.scene.robots[robot].name_suffix();
             Error::NoSensorData(format!("fastHokuyo_sensor{}{suffix}", sensor + 1))
         })?;
         let beams = self.fan.sensor_beams(sensor);
-        let ranges = &scan.ranges[beams.clone()];
-        Ok(ranges
-            .iter()
-            .zip(self.fan.delta_sin_cos(beams))
-            .map(|(&d, &(s, c))| [d * s, 0.0, d * c, d]))
+        Ok(SensorBeams {
+            ranges: &scan.ranges[beams.clone()],
+            sin_cos: self.fan.delta_sin_cos(beams),
+        })
     }
 
     /// Beam end points of the latest scan of `robot` in the world frame (x, y), metres.
