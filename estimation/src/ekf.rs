@@ -12,10 +12,15 @@
 //! far outside every gate initialises a new landmark with `g(x, z)` and
 //! `P_ext = M·blkdiag(P, W)·Mᵀ`, without an update on first sighting.
 //! Unlike `RangeBearingSensor.h` in the toolbox, predictions carry no noise.
+//!
+//! With [`EkfConfig::calibration`] the robot's state gains the odometry's
+//! systematic errors `[s, k, δ]` ([`crate::calibration`]) after `[x, y, θ]`,
+//! before the landmarks: prediction moves by the corrected increment, with
+//! `F = [Fx, Fv·J; 0, I]` on the robot and calibration block.
 
+use crate::calibration::{self, CalibrationPrior};
 use crate::chi2;
 use crate::error::{check_finite, EstimationError};
-use crate::odometry::propagate;
 use crate::pose::{compose, compose_jacobians, Increment, Pose};
 use nalgebra::{DMatrix, DVector, Matrix2, Matrix3, SMatrix};
 use simx_geometry::{angdiff, wrap_to_pi};
@@ -42,16 +47,22 @@ pub struct EkfConfig {
     /// χ²₂(new_landmark) starts a new landmark (between the two it is dropped
     /// as ambiguous).
     pub new_landmark: f64,
+    /// Estimate the odometry's systematic errors (travel scale, turn
+    /// scale, drift) from this prior; `None` trusts the odometry to be
+    /// unbiased.
+    pub calibration: Option<CalibrationPrior>,
 }
 
 impl Default for EkfConfig {
-    /// W = diag(0.02 m, 1°)², a 99 % gate and a 99.99 % new-landmark bound.
+    /// W = diag(0.02 m, 1°)², a 99 % gate, a 99.99 % new-landmark bound,
+    /// no calibration.
     fn default() -> EkfConfig {
         let b = 1.0f64.to_radians();
         EkfConfig {
             sensor: Matrix2::new(0.02 * 0.02, 0.0, 0.0, b * b),
             gate: 0.99,
             new_landmark: 0.9999,
+            calibration: None,
         }
     }
 }
@@ -75,6 +86,8 @@ pub struct Ekf {
     p: DMatrix<f64>,
     /// Known landmarks (localisation); `None` in SLAM.
     map: Option<Vec<[f64; 2]>>,
+    /// Where the landmarks start in the state: 3, or 3 + [`calibration::STATES`].
+    base: usize,
     gate: f64,
     new_landmark: f64,
 }
@@ -104,15 +117,23 @@ impl Ekf {
         check_finite("initial pose", &pose)?;
         check_finite("initial covariance", p0.as_slice())?;
         check_finite("sensor covariance", config.sensor.as_slice())?;
-        let mut p = DMatrix::zeros(3, 3);
-        p.copy_from(&p0);
+        let prior = config.calibration.map(|c| c.covariance()).transpose()?;
+        let base = 3 + prior.map_or(0, |_| calibration::STATES);
+        let mut p = DMatrix::zeros(base, base);
+        p.view_mut((0, 0), (3, 3)).copy_from(&p0);
+        if let Some(prior) = prior {
+            p.view_mut((3, 3), (3, 3)).copy_from(&prior);
+        }
+        let mut x = DVector::zeros(base);
+        x.rows_mut(0, 3).copy_from_slice(&pose);
         Ok(Ekf {
             gate: chi2::quantile(2, config.gate)?,
             new_landmark: chi2::quantile(2, config.new_landmark)?,
             config,
-            x: DVector::from_column_slice(&pose),
+            x,
             p,
             map,
+            base,
         })
     }
 
@@ -145,7 +166,14 @@ impl Ekf {
         self.p.fixed_view::<3, 3>(0, 0).into_owned()
     }
 
-    /// The full state covariance (robot, then landmarks in SLAM).
+    /// The estimated systematic odometry errors `[s, k, δ]` (travel scale,
+    /// turn scale, drift rad/m), if the filter calibrates.
+    pub fn calibration(&self) -> Option<[f64; 3]> {
+        (self.base > 3).then(|| [self.x[3], self.x[4], self.x[5]])
+    }
+
+    /// The full state covariance (robot, calibration if any, then
+    /// landmarks in SLAM).
     pub fn covariance(&self) -> &DMatrix<f64> {
         &self.p
     }
@@ -154,7 +182,7 @@ impl Ekf {
     pub fn landmarks(&self) -> Vec<[f64; 2]> {
         match &self.map {
             Some(m) => m.clone(),
-            None => (0..(self.x.len() - 3) / 2)
+            None => (0..(self.x.len() - self.base) / 2)
                 .map(|i| self.landmark(i))
                 .collect(),
         }
@@ -163,32 +191,50 @@ impl Ekf {
     fn landmark(&self, i: usize) -> [f64; 2] {
         match &self.map {
             Some(m) => m[i],
-            None => [self.x[3 + 2 * i], self.x[4 + 2 * i]],
+            None => [self.x[self.base + 2 * i], self.x[self.base + 1 + 2 * i]],
         }
     }
 
     fn landmark_count(&self) -> usize {
-        self.map.as_ref().map_or((self.x.len() - 3) / 2, Vec::len)
+        self.map
+            .as_ref()
+            .map_or((self.x.len() - self.base) / 2, Vec::len)
     }
 
-    /// Prediction by an odometry increment `inc` of covariance `v`.
+    /// Prediction by an odometry increment `inc` of covariance `v` (the
+    /// random part of its error; the systematic part is the calibration's).
     pub fn predict(&mut self, inc: Increment, v: &Matrix3<f64>) -> Result<(), EstimationError> {
         check_finite("odometry increment", &inc)?;
         check_finite("odometry covariance", v.as_slice())?;
         let pose = self.pose();
-        let pvv = propagate(pose, inc, &self.pose_covariance(), v);
-        let (fx, _) = compose_jacobians(pose, inc);
-        let fx = Matrix3::from_fn(|i, j| fx[i][j]);
-        let n = self.x.len();
-        if n > 3 {
-            let pvm = fx * self.p.view((0, 3), (3, n - 3));
-            self.p.view_mut((0, 3), (3, n - 3)).copy_from(&pvm);
-            self.p
-                .view_mut((3, 0), (n - 3, 3))
-                .copy_from(&pvm.transpose());
+        let (b, n) = (self.base, self.x.len());
+        let (moved, dbias) = match self.calibration() {
+            Some(bias) => calibration::correct(inc, bias),
+            None => (inc, Matrix3::zeros()),
+        };
+        let (fx, fv) = compose_jacobians(pose, moved);
+        let fv = Matrix3::from_fn(|i, j| fv[i][j]);
+        // F on the robot (and calibration) block, G the noise's Jacobian.
+        let mut f = DMatrix::identity(b, b);
+        f.view_mut((0, 0), (3, 3))
+            .copy_from(&Matrix3::from_fn(|i, j| fx[i][j]));
+        if b > 3 {
+            f.view_mut((0, 3), (3, b - 3)).copy_from(&(fv * dbias));
         }
-        self.p.view_mut((0, 0), (3, 3)).copy_from(&pvv);
-        let next = compose(pose, inc);
+        let mut g = DMatrix::zeros(b, 3);
+        g.view_mut((0, 0), (3, 3)).copy_from(&fv);
+        let prr = &f * self.p.view((0, 0), (b, b)) * f.transpose() + &g * v * g.transpose();
+        if n > b {
+            let prm = &f * self.p.view((0, b), (b, n - b));
+            self.p.view_mut((0, b), (b, n - b)).copy_from(&prm);
+            self.p
+                .view_mut((b, 0), (n - b, b))
+                .copy_from(&prm.transpose());
+        }
+        self.p
+            .view_mut((0, 0), (b, b))
+            .copy_from(&((&prr + prr.transpose()) * 0.5));
+        let next = compose(pose, moved);
         self.x.rows_mut(0, 3).copy_from_slice(&next);
         Ok(())
     }
@@ -205,7 +251,7 @@ impl Ekf {
         let mut h = DMatrix::zeros(2, self.x.len());
         h.view_mut((0, 0), (2, 3)).copy_from(&hx);
         if self.map.is_none() {
-            h.view_mut((0, 3 + 2 * i), (2, 2)).copy_from(&hp);
+            h.view_mut((0, self.base + 2 * i), (2, 2)).copy_from(&hp);
         }
         let s = &h * &self.p * h.transpose() + self.config.sensor;
         (nu, Matrix2::from_fn(|r, c| s[(r, c)]), h)
@@ -273,7 +319,7 @@ impl Ekf {
         self.x = self.x.clone().insert_rows(n, 2, 0.0);
         self.x[n] = pose[0] + z.range * c;
         self.x[n + 1] = pose[1] + z.range * s;
-        Ok((n - 3) / 2)
+        Ok((n - self.base) / 2)
     }
 
     /// One scan's observations: nearest-neighbour association inside the

@@ -11,6 +11,8 @@
 //!   nearest-neighbour data association;
 //! - [`cylinders`]: landmark extraction from a laser scan (round baskets,
 //!   tables: clusters of points fit by a circle);
+//! - [`calibration`]: the odometry's systematic errors (scale, turn
+//!   scale, drift) as filter states, for the EKF to estimate;
 //! - [`chi2`]: χ² quantiles (Wilson–Hilferty) for gates and consistency
 //!   bounds;
 //! - [`scan_match`]: scan-matching SLAM (Gauss–Newton matching of each scan
@@ -74,6 +76,7 @@
 //! # Ok::<(), simx_estimation::EstimationError>(())
 //! ```
 
+pub mod calibration;
 pub mod chi2;
 pub mod cylinders;
 pub mod degeneracy;

@@ -7,6 +7,7 @@
 //! server).
 
 use nalgebra::Matrix3;
+use simx_estimation::calibration::CalibrationPrior;
 use simx_estimation::cylinders::{extract, CylinderConfig};
 use simx_estimation::ekf::{Ekf, EkfConfig, RangeBearing};
 use simx_estimation::kinematics::{Mecanum, WheelEncoders, Wheels};
@@ -116,9 +117,7 @@ impl PoseEstimator {
                 })
             }
             PoseChoice::Odometry => Filter::Odometry(DeadReckoning::new(start, zero(), noise)),
-            PoseChoice::Ekf => {
-                Filter::Ekf(Box::new(Ekf::slam(start, zero(), EkfConfig::default())?))
-            }
+            PoseChoice::Ekf => Filter::Ekf(Box::new(Ekf::slam(start, zero(), ekf_config())?)),
             PoseChoice::Slam => Filter::Slam {
                 slam: Box::new(ScanMatchSlam::new(slam_config(area), start)?),
                 matched: None,
@@ -200,6 +199,16 @@ fn slam_config(area: ([f64; 2], [f64; 2])) -> ScanMatchConfig {
         min_information: 5e4,
         turn_translation: 0.01,
         ..ScanMatchConfig::for_area(area.0, area.1)
+    }
+}
+
+/// EKF-SLAM's settings: the library's defaults, with the odometry's
+/// systematic errors estimated (the turn-scale error of wheel slip is not
+/// white noise, see `simx_estimation::calibration`).
+fn ekf_config() -> EkfConfig {
+    EkfConfig {
+        calibration: Some(CalibrationPrior::default()),
+        ..EkfConfig::default()
     }
 }
 
