@@ -1,10 +1,13 @@
 //! The EKF on simulated robots: consistency (NEES) of localisation on a
-//! known landmark map over 50 seeded runs, and EKF-SLAM accuracy on a
-//! synthetic room of cylinders seen through the Hokuyo with slip.
+//! known landmark map over 50 seeded runs, with unbiased odometry and, with
+//! the odometry's systematic errors estimated, with biased odometry; and
+//! EKF-SLAM accuracy on a synthetic room of cylinders seen through the
+//! Hokuyo with slip.
 
 use nalgebra::{Matrix2, Matrix3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use simx_estimation::calibration::{correct, CalibrationPrior};
 use simx_estimation::chi2;
 use simx_estimation::cylinders::{extract, CylinderConfig};
 use simx_estimation::ekf::{observe, Ekf, EkfConfig, RangeBearing};
@@ -101,6 +104,105 @@ fn localisation_nees_lies_inside_its_95_percent_bounds() {
     assert!(fraction >= 0.9, "only {fraction} of the steps inside");
 }
 
+/// The NEES of the pose and the calibration `[x, y, θ, s, k, δ]` against
+/// the truth's.
+fn nees_calibrated(ekf: &Ekf, truth: Pose, bias: [f64; 3]) -> f64 {
+    let est = ekf.pose();
+    let c = ekf.calibration().unwrap();
+    let e = nalgebra::DVector::from_column_slice(&[
+        truth[0] - est[0],
+        truth[1] - est[1],
+        angdiff(truth[2], est[2]),
+        bias[0] - c[0],
+        bias[1] - c[1],
+        bias[2] - c[2],
+    ]);
+    let p = ekf.covariance().view((0, 0), (6, 6)).into_owned();
+    (e.transpose() * p.try_inverse().unwrap() * e)[(0, 0)]
+}
+
+/// One run of localisation whose odometry has systematic errors drawn from
+/// the calibration prior: 400 steps on a circle turning 0.02 rad per step,
+/// the landmarks within 4 m seen every 10th step. Returns the NEES per
+/// step: of the pose and calibration if the filter calibrates, of the
+/// pose alone if not.
+fn biased_run(seed: u64, calibrate: bool) -> Vec<f64> {
+    let mut rng = ChaCha8Rng::seed_from_u64(1000 + seed);
+    let landmarks: Vec<[f64; 2]> = (0..12)
+        .map(|_| [rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0)])
+        .collect();
+    let prior = CalibrationPrior::default();
+    let prior_cov = prior.covariance().unwrap();
+    let b = draw(&mut rng, &prior_cov);
+    let bias = [b[0], b[1], b[2]];
+    let noise = OdometryNoise::default();
+    let config = EkfConfig {
+        calibration: calibrate.then_some(prior),
+        ..EkfConfig::default()
+    };
+    let mut truth: Pose = [0.0, -1.0, 0.0];
+    let mut ekf = Ekf::localisation(truth, Matrix3::zeros(), landmarks.clone(), config).unwrap();
+    let (sr, sb) = (
+        libm::sqrt(config.sensor[(0, 0)]),
+        libm::sqrt(config.sensor[(1, 1)]),
+    );
+    let mut out = Vec::with_capacity(STEPS);
+    for k in 0..STEPS {
+        let inc = [0.02, 0.0, 0.02];
+        let v = noise.covariance(inc);
+        let (moved, _) = correct(inc, bias);
+        let n = draw(&mut rng, &v);
+        truth = compose(truth, [moved[0] + n[0], moved[1] + n[1], moved[2] + n[2]]);
+        ekf.predict(inc, &v).unwrap();
+        for (i, m) in landmarks.iter().enumerate() {
+            let (z, _, _) = observe(truth, *m);
+            if z.range < 4.0 && k % 10 == 9 {
+                let noisy = RangeBearing {
+                    range: z.range + sr * standard_normal(&mut rng),
+                    bearing: z.bearing + sb * standard_normal(&mut rng),
+                };
+                ekf.update_landmark(i, noisy).unwrap();
+            }
+        }
+        out.push(if calibrate {
+            nees_calibrated(&ekf, truth, bias)
+        } else {
+            nees(&ekf, truth)
+        });
+    }
+    out
+}
+
+/// The mean over the steps of the NEES averaged over the runs.
+fn mean_nees(runs: &[Vec<f64>]) -> f64 {
+    let per_step = (0..STEPS).map(|k| runs.iter().map(|r| r[k]).sum::<f64>() / runs.len() as f64);
+    per_step.sum::<f64>() / STEPS as f64
+}
+
+#[test]
+fn calibrating_localisation_is_consistent_on_biased_odometry() {
+    let runs: Vec<Vec<f64>> = (0..RUNS as u64).map(|s| biased_run(s, true)).collect();
+    // Six states: N·(average NEES) ~ χ² with 6N degrees of freedom.
+    let lo = chi2::quantile(6 * RUNS, 0.025).unwrap() / RUNS as f64;
+    let hi = chi2::quantile(6 * RUNS, 0.975).unwrap() / RUNS as f64;
+    let mean = mean_nees(&runs);
+    eprintln!("calibrated NEES: bounds [{lo:.3}, {hi:.3}], mean {mean:.3}");
+    assert!(
+        (lo..=hi).contains(&mean),
+        "mean NEES {mean} outside [{lo}, {hi}]"
+    );
+    // The same odometry, a filter that takes it as unbiased: its pose is
+    // over-confident (the systematic turn error is not white noise).
+    let blind: Vec<Vec<f64>> = (0..RUNS as u64).map(|s| biased_run(s, false)).collect();
+    let hi3 = chi2::quantile(3 * RUNS, 0.975).unwrap() / RUNS as f64;
+    let blind_mean = mean_nees(&blind);
+    eprintln!("uncalibrated NEES: bound {hi3:.3}, mean {blind_mean:.3}");
+    assert!(
+        blind_mean > hi3,
+        "uncalibrated NEES {blind_mean} within {hi3}"
+    );
+}
+
 #[test]
 fn a_filter_that_ignores_its_odometry_noise_is_caught_inconsistent() {
     // The same test must be able to fail: an over-confident V.
@@ -136,8 +238,18 @@ fn basket_room() -> World {
     w
 }
 
-#[test]
-fn ekf_slam_on_cylinders_with_slip() {
+/// What one EKF-SLAM run on [`basket_room`] gives: RMS position error
+/// (m), the same of odometry alone, RMS heading error (degrees), the
+/// landmark count and the calibration estimate.
+struct SlamRun {
+    rms: f64,
+    rms_odo: f64,
+    rms_heading: f64,
+    landmarks: usize,
+    calibration: Option<[f64; 3]>,
+}
+
+fn slam_run(calibration: Option<CalibrationPrior>) -> SlamRun {
     let world = basket_room();
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     let noise = OdometryNoise::default();
@@ -146,6 +258,7 @@ fn ekf_slam_on_cylinders_with_slip() {
     let b = 1.0f64.to_radians();
     let config = EkfConfig {
         sensor: Matrix2::new(0.03 * 0.03, 0.0, 0.0, b * b),
+        calibration,
         ..Default::default()
     };
     let mut ekf = Ekf::slam(truth, Matrix3::zeros(), config).unwrap();
@@ -186,12 +299,48 @@ fn ekf_slam_on_cylinders_with_slip() {
         sh += angdiff(est[2], truth[2]) * angdiff(est[2], truth[2]);
         n += 1;
     }
-    let rms = libm::sqrt(se / n as f64);
-    let rms_odo = libm::sqrt(odo_se / n as f64);
-    let rms_h = libm::sqrt(sh / n as f64).to_degrees();
-    let found = ekf.landmarks().len();
-    eprintln!("EKF-SLAM: RMS position {rms:.3} m (odometry alone {rms_odo:.3} m), heading {rms_h:.2}°, {found} landmarks");
-    assert!(rms < 0.10, "RMS {rms}");
-    assert!(rms < rms_odo);
-    assert!(found <= 6, "{found} landmarks for 5 baskets");
+    let run = SlamRun {
+        rms: libm::sqrt(se / n as f64),
+        rms_odo: libm::sqrt(odo_se / n as f64),
+        rms_heading: libm::sqrt(sh / n as f64).to_degrees(),
+        landmarks: ekf.landmarks().len(),
+        calibration: ekf.calibration(),
+    };
+    eprintln!(
+        "EKF-SLAM: RMS position {:.3} m (odometry alone {:.3} m), heading {:.2}°, {} landmarks, calibration {:?}",
+        run.rms, run.rms_odo, run.rms_heading, run.landmarks, run.calibration
+    );
+    run
+}
+
+#[test]
+fn ekf_slam_on_cylinders_with_slip() {
+    let plain = slam_run(None);
+    assert!(plain.rms < 0.10, "RMS {}", plain.rms);
+    assert!(plain.rms < plain.rms_odo);
+    assert!(
+        plain.landmarks <= 6,
+        "{} landmarks for 5 baskets",
+        plain.landmarks
+    );
+    // Estimating the systematic errors finds the slip's 3 % of travel lost
+    // and 2 % of turn gained, and follows the truth more closely.
+    let calibrated = slam_run(Some(CalibrationPrior::default()));
+    let [s, k, drift] = calibrated.calibration.unwrap();
+    // On a circle of 2 m radius every metre turns 0.5 rad: turn scale and
+    // drift are seen only as one heading error per radian turned, k + 2δ.
+    let turn_error = k + drift * 2.0;
+    assert!((s + 0.03).abs() < 0.003, "travel scale {s}");
+    assert!((turn_error - 0.02).abs() < 0.002, "turn error {turn_error}");
+    assert!(
+        calibrated.rms < plain.rms,
+        "{} vs {}",
+        calibrated.rms,
+        plain.rms
+    );
+    assert!(
+        calibrated.landmarks <= 6,
+        "{} landmarks",
+        calibrated.landmarks
+    );
 }

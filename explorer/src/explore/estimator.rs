@@ -307,9 +307,14 @@ mod tests {
             "slam {slam_rms} vs {odo_rms}"
         );
         assert!(slam_last < 0.1, "slam ends {slam_last} m off");
-        // Two baskets only: the EKF corrects while it sees one of them.
+        // Two baskets only: the EKF corrects while it sees one of them, and
+        // learns the slip's scale and turn scale from them, which carries it
+        // between them (without the calibration: 0.44 m, odometry's 0.47 m).
         let (ekf_rms, _, _) = run(PoseChoice::Ekf, &world, Some(SLIP));
-        assert!(ekf_rms < odo_rms, "ekf {ekf_rms} vs odometry {odo_rms}");
+        assert!(
+            ekf_rms < 0.25 * odo_rms && ekf_rms < 0.1,
+            "ekf {ekf_rms} vs odometry {odo_rms}"
+        );
     }
 
     #[test]
