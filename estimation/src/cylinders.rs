@@ -7,9 +7,14 @@
 //! farther surface or to no hit, which rejects wall corners), and a circle
 //! fits it (Kåsa's algebraic fit, refined by Gauss–Newton on the geometric
 //! residuals, with the radius free or fixed) with a radius in range, a
-//! small RMS residual, its centre behind the points, and clearly better
+//! small RMS residual, its centre behind the points, clearly better
 //! than a straight line (a wall seen through noise fits a small circle as
-//! well as a line; a cylinder does not fit a line).
+//! well as a line; a cylinder does not fit a line), and better than two
+//! straight lines meeting in a corner (a box corner or a wall's end fits
+//! a circle of a few centimetres' residual, two lines exactly). The last
+//! compares the residual variances per degree of freedom, `SSR/(n − 3)`
+//! for the circle and `SSR/(n − 4)` for the two lines, so that the extra
+//! parameter of the corner model does not reject noisy cylinders.
 
 use crate::ekf::RangeBearing;
 use nalgebra::{Matrix3, Vector3};
@@ -118,6 +123,21 @@ fn kasa(pts: &[[f64; 2]]) -> Option<([f64; 2], f64)> {
 /// RMS distance of the points from their best straight line (the square
 /// root of the scatter matrix's smallest eigenvalue per point).
 fn line_rms(pts: &[[f64; 2]]) -> f64 {
+    libm::sqrt(line_ssr(pts) / pts.len() as f64)
+}
+
+/// Least residual sum of squares of the points split, in scan order, into
+/// two runs of at least two points each fit by a straight line each
+/// (infinite if there are fewer than four points).
+fn two_lines_ssr(pts: &[[f64; 2]]) -> f64 {
+    (2..pts.len().saturating_sub(1))
+        .map(|k| line_ssr(&pts[..k]) + line_ssr(&pts[k..]))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Sum of squared distances of the points from their best straight line
+/// (the scatter matrix's smallest eigenvalue).
+fn line_ssr(pts: &[[f64; 2]]) -> f64 {
     let n = pts.len() as f64;
     let m = pts
         .iter()
@@ -132,7 +152,7 @@ fn line_rms(pts: &[[f64; 2]]) -> f64 {
     let half_trace = 0.5 * (sxx + syy);
     let det = sxx * syy - sxy * sxy;
     let smallest = half_trace - libm::sqrt((half_trace * half_trace - det).max(0.0));
-    libm::sqrt(smallest.max(0.0) / n)
+    smallest.max(0.0)
 }
 
 /// Gauss–Newton on the geometric residuals |p − c| − r; with `fixed` the
@@ -195,7 +215,9 @@ pub fn extract(points: &[[f64; 2]], hits: &[bool], config: &CylinderConfig) -> V
         let radius_ok =
             config.radius.is_some() || (config.radius_range.0..=config.radius_range.1).contains(&r);
         let curved = line_rms(pts) > 3.0 * rms.max(0.003);
-        if behind && radius_ok && curved && rms <= config.max_rms && r.is_finite() {
+        let n = pts.len() as f64;
+        let round = || rms * rms * n / (n - 3.0) < two_lines_ssr(pts) / (n - 4.0);
+        if behind && radius_ok && curved && rms <= config.max_rms && r.is_finite() && round() {
             out.push(Cylinder {
                 centre: c,
                 radius: r,
@@ -262,6 +284,69 @@ mod tests {
         assert!(
             (z.range - 2.0).abs() < 1e-6 && (z.bearing + std::f64::consts::FRAC_PI_2).abs() < 1e-6,
             "{z:?}"
+        );
+    }
+
+    /// The outline of a `w` × `h` box centred at `c`, turned by `yaw`.
+    fn outline(c: [f64; 2], w: f64, h: f64, yaw: f64) -> Vec<([f64; 2], [f64; 2])> {
+        let (s, co) = libm::sincos(yaw);
+        let corner = |x: f64, y: f64| [c[0] + co * x - s * y, c[1] + s * x + co * y];
+        let (a, b) = (w / 2.0, h / 2.0);
+        let k = [corner(-a, -b), corner(a, -b), corner(a, b), corner(-a, b)];
+        (0..4).map(|i| (k[i], k[(i + 1) % 4])).collect()
+    }
+
+    #[test]
+    fn box_corners_and_wall_ends_are_not_cylinders() {
+        // The thesis room: boxes, a door in a 0.1 m thick wall and three
+        // baskets, seen from a grid of poses at many headings, with and
+        // without range noise.
+        let mut w = World::room(-6.0, -5.0, 6.0, 5.0);
+        w.walls.extend(outline([-3.8, -2.2], 1.0, 0.6, 0.4));
+        w.walls.extend(outline([-0.8, 3.0], 0.8, 0.8, 0.0));
+        w.walls.extend(outline([3.5, -2.5], 1.2, 0.5, -0.3));
+        w.walls.extend(outline([1.0, -2.9], 0.1, 4.2, 0.0));
+        w.walls.extend(outline([1.0, 2.9], 0.1, 4.2, 0.0));
+        w.cylinders = vec![([-4.2, 2.8], 0.3), ([-1.5, -3.0], 0.3), ([3.0, 2.0], 0.3)];
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        let (mut false_ones, mut baskets, mut near) = (Vec::new(), 0, 0);
+        for i in 0..22 {
+            for j in 0..18 {
+                let p = [-5.5 + 0.5 * i as f64, -4.5 + 0.5 * j as f64];
+                let clear =
+                    |b: &([f64; 2], [f64; 2])| simx_geometry::segment_distance(p, b.0, b.1) > 0.35;
+                let dist = |c: [f64; 2]| libm::hypot(c[0] - p[0], c[1] - p[1]);
+                if !w.walls.iter().all(clear) || w.cylinders.iter().any(|c| dist(c.0) < 0.7) {
+                    continue;
+                }
+                let pose = [p[0], p[1], (i * 7 + j * 3) as f64 * 0.7];
+                let noise = ((i + j) % 2 == 0).then_some(&mut rng);
+                let scan = w.scan(pose, noise);
+                near += w.cylinders.iter().filter(|c| dist(c.0) < 3.0).count();
+                for f in extract(&scan.points, &scan.hits, &CylinderConfig::default()) {
+                    let c = to_world(pose, f.centre);
+                    match w
+                        .cylinders
+                        .iter()
+                        .any(|b| libm::hypot(b.0[0] - c[0], b.0[1] - c[1]) < 0.05)
+                    {
+                        true => baskets += 1,
+                        false => false_ones.push((pose, c, f.radius, f.rms, f.points)),
+                    }
+                }
+            }
+        }
+        assert!(
+            false_ones.is_empty(),
+            "{} false cylinders: {:?}",
+            false_ones.len(),
+            &false_ones[..false_ones.len().min(8)]
+        );
+        // The baskets within 3 m: found 205 times of 222 (the 240° fan
+        // misses some, a box hides some), with the corner test as without.
+        assert!(
+            10 * baskets > 8 * near,
+            "{baskets} baskets found of {near} within 3 m"
         );
     }
 
