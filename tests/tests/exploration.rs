@@ -1,6 +1,7 @@
 //! The thesis loop end to end over TCP.
 
-use simx_explorer::explore::{coverage, explore, ground_truth, ExploreConfig};
+use simx_client::{OpMode, ReturnCode};
+use simx_explorer::explore::{coverage, explore, ground_truth, ExploreConfig, PoseChoice};
 use simx_scenes::GridSpec;
 use simx_tests::{connect, spawn_server};
 
@@ -28,4 +29,54 @@ fn thesis_room_end_to_end() {
     assert_eq!(out.path_length_m, again.path_length_m);
     let other = run("thesis_room", 2);
     assert_ne!(out.map.digest(), other.map.digest());
+}
+
+/// Two explorers on their own estimates share them as pose signals, and
+/// with the simulator's pose they share nothing.
+#[test]
+fn explorers_on_estimates_share_their_poses_as_signals() {
+    for pose in [PoseChoice::Odometry, PoseChoice::Truth] {
+        let server = spawn_server("multi_robot");
+        let robots = ["youBot", "youBot#0"];
+        std::thread::scope(|s| {
+            for robot in robots {
+                let server = &server;
+                s.spawn(move || {
+                    let mut simx = connect(server, robot);
+                    let mut cfg = ExploreConfig::thesis(robot, 1);
+                    cfg.pose = pose;
+                    cfg.max_sim_time = 20.0;
+                    explore(&mut simx, &cfg).expect("exploration runs");
+                });
+            }
+        });
+        let mut c = connect(&server, "observer");
+        for robot in robots {
+            let signal = format!("simx.pose.{robot}");
+            let (rc, bytes) = c.get_string_signal(&signal, OpMode::OneshotWait);
+            if pose == PoseChoice::Truth {
+                assert_ne!(rc, ReturnCode::OK, "{robot} shares nothing with the truth");
+                continue;
+            }
+            assert_eq!((rc, bytes.len()), (ReturnCode::OK, 24), "{robot}");
+            let v: Vec<f64> = bytes
+                .chunks_exact(8)
+                .map(|b| f64::from_le_bytes(b.try_into().unwrap()))
+                .collect();
+            let suffix = robot.strip_prefix("youBot").unwrap();
+            let (_, center) =
+                c.get_object_handle(&format!("youBot_center{suffix}"), OpMode::OneshotWait);
+            let (_, p) = c.get_object_position(center, -1, OpMode::OneshotWait);
+            let (_, e) = c.get_object_orientation(center, -1, OpMode::OneshotWait);
+            // Exact odometry without slip; the robot stopped after its last estimate.
+            let off = ((v[0] - p[0]) * (v[0] - p[0]) + (v[1] - p[1]) * (v[1] - p[1])).sqrt();
+            assert!(off < 0.05, "{robot}: shared {v:?}, true {p:?}");
+            assert!(
+                (v[2] - e[2]).abs() < 0.05,
+                "{robot}: yaw {} vs {}",
+                v[2],
+                e[2]
+            );
+        }
+    }
 }

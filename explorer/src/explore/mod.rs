@@ -161,7 +161,7 @@ impl<'a> Explorer<'a> {
         }
         let handles = start_youbot_with_hokuyo(simx, suffix)?;
         let team = if cfg.avoid_peers {
-            Teammates::find(simx, &cfg.robot)?
+            Teammates::find(simx, &cfg.robot, cfg.pose != PoseChoice::Truth)?
         } else {
             Teammates::default()
         };
@@ -320,6 +320,9 @@ impl<'a> Explorer<'a> {
         let t = self.sim_time();
         self.update_estimate()?;
         let estimate = self.current_estimate()?;
+        if let Some(e) = estimate.filter(|_| !self.team.is_empty()) {
+            self.publish_pose(&e);
+        }
         if let Ok((p, e)) = self.true_pose_reading() {
             if let Some(last) = self.record.trajectory.last() {
                 self.record.path_length_m += dist([last.x, last.y], [p[0], p[1]]);
@@ -333,6 +336,15 @@ impl<'a> Explorer<'a> {
             });
         }
         Ok(())
+    }
+
+    /// Tell the teammates the robot's estimated pose (see [`teammates`]);
+    /// it goes out with the next step's commands.
+    fn publish_pose(&mut self, estimate: &Estimate) {
+        let [x, y, yaw] = estimate.pose;
+        let bytes = teammates::pose_bytes([x, y], yaw);
+        let name = teammates::pose_signal(&self.cfg.robot);
+        self.simx.set_string_signal(&name, &bytes, OpMode::Oneshot);
     }
 
     /// Every 20th step, the coverage after step `step` (scored against the

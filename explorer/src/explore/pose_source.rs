@@ -12,10 +12,16 @@
 
 use simx_client::trs::{vrchk, youbot_hokuyo};
 use simx_client::{ClientError, OpMode, ReturnCode};
+use simx_geometry::Frame;
+
+/// Margin round a teammate's footprint inside which the estimators ignore
+/// hits, metres: its shared pose's error and a step of its motion.
+const TEAMMATE_MASK: f64 = 0.15;
 
 use crate::error::Result;
 
 use super::estimator::{Estimate, PoseChoice, PoseEstimator, Scan};
+use super::teammates::on_footprint_within;
 use super::Explorer;
 
 /// The estimator of one explorer, started on its first reading.
@@ -136,8 +142,47 @@ impl Explorer<'_> {
         if self.cfg.pose == PoseChoice::Odometry {
             return (Vec::new(), Vec::new());
         }
-        let (pts, hits) = youbot_hokuyo(self.simx, &self.handles, OpMode::Buffer, None);
-        (pts.iter().map(|q| [q[0], q[1]]).collect(), hits)
+        let (pts, mut hits) = youbot_hokuyo(self.simx, &self.handles, OpMode::Buffer, None);
+        let points: Vec<[f64; 2]> = pts.iter().map(|q| [q[0], q[1]]).collect();
+        self.mask_teammates(&points, &mut hits);
+        (points, hits)
+    }
+
+    /// Teammates move: their bodies are neither walls to match nor
+    /// landmarks. Hits on a teammate's footprint, as its shared pose and
+    /// this robot's estimate (the start pose before there is one) place
+    /// it, count as no return.
+    fn mask_teammates(&mut self, points: &[[f64; 2]], hits: &mut [bool]) {
+        if self.team.is_empty() {
+            return;
+        }
+        let me = match &self.source.estimator {
+            Some(estimator) => estimator.estimate().pose,
+            None => self.start_pose_reading(),
+        };
+        let me = Frame::new([me[0], me[1]], me[2]);
+        let frames = self.team.frames(self.simx);
+        for (p, hit) in points.iter().zip(hits.iter_mut()) {
+            let w = me.to_world(*p);
+            if *hit
+                && frames
+                    .iter()
+                    .any(|f| on_footprint_within(f, w, TEAMMATE_MASK))
+            {
+                *hit = false;
+            }
+        }
+    }
+
+    /// The simulator's pose of the robot before its estimator starts (the
+    /// known start), `[x, y, yaw]`.
+    fn start_pose_reading(&mut self) -> [f64; 3] {
+        let reference = self.handles.reference;
+        let (_, p) = self.simx.get_object_position(reference, -1, OpMode::Buffer);
+        let (_, e) = self
+            .simx
+            .get_object_orientation(reference, -1, OpMode::Buffer);
+        [p[0], p[1], e[2]]
     }
 }
 

@@ -13,7 +13,10 @@ impl Sim {
     pub(super) fn read_vision_sensor(&self, sensor: i32) -> Result<Value> {
         let w = &self.world;
         let (robot, k) = w.hokuyo_sensor(sensor)?;
-        Ok(vision_packets(w.sensor_beams(robot, k)?, w.beam_fan().range))
+        Ok(vision_packets(
+            w.sensor_beams(robot, k)?,
+            w.beam_fan().range,
+        ))
     }
 
     /// The latest scan of the robot `sensor` belongs to: ranges and world points.
