@@ -272,16 +272,17 @@ impl ScanMatchSlam {
 
     /// The scan's normal equations at the current pose on `level`, the
     /// points associated afresh with their cells' lines (residuals beyond
-    /// half a cell ignored).
+    /// half a cell, or seen from behind its line, ignored).
     fn scan_system(&self, level: usize, pts: &[[f64; 2]]) -> ScanSystem {
         let (s, c) = libm::sincos(self.pose[2]);
         let w = 1.0 / (self.config.scan_sigma * self.config.scan_sigma);
         let gate = 0.5 * self.maps[level][0].cell();
+        let sensor = to_world(self.pose, self.config.sensor_origin);
         let mut h = Matrix3::zeros();
         let mut b = Vector3::zeros();
         for p in pts {
             let q = to_world(self.pose, *p);
-            for patch in self.maps[level].iter().filter_map(|m| m.patch(q)) {
+            for patch in self.maps[level].iter().filter_map(|m| m.patch(q, sensor)) {
                 let n = patch.normal;
                 let r = n[0] * (q[0] - patch.mean[0]) + n[1] * (q[1] - patch.mean[1]);
                 if r.abs() > gate {
@@ -301,10 +302,11 @@ impl ScanMatchSlam {
 
     /// Adds the scan at the current pose to every level.
     fn insert(&mut self, pts: &[[f64; 2]]) {
+        let sensor = to_world(self.pose, self.config.sensor_origin);
         for p in pts {
             let q = to_world(self.pose, *p);
             for map in self.maps.iter_mut().flatten() {
-                map.add(q);
+                map.add(q, sensor);
             }
         }
     }

@@ -1,11 +1,13 @@
 //! Scan-matching SLAM on a synthetic building: a known trajectory, wheel
 //! slip (3 % of the travel lost, 2 % more turn, 2 % random, 1 % creep),
 //! noisy Hokuyo scans every step. Issue 14's target for `--pose slam` is
-//! 3 cm and 1° RMS. Over seeds 1–6 the heading is within 0.15–0.35° RMS,
-//! the position 0.018–0.025 m RMS on five seeds and 0.066 m on one (a leg
-//! along a corridor whose ends are out of the laser's 5 m lets the
-//! along-track slip through), mean 0.029 m. The test holds the mean to
-//! the target and every seed to 8 cm.
+//! 3 cm and 1° RMS. With the divider 0.1 m thick, over seeds 1–6 the
+//! heading is within 0.19–0.72° RMS, the position 0.018–0.040 m RMS on
+//! five seeds and 0.048 m on one (a leg along a corridor whose ends are
+//! out of the laser's 5 m lets the along-track slip through), mean
+//! 0.029 m; a map that matched a wall's far face to its near face's line
+//! was 0.076–0.082 m on seeds 1–2. The test holds the mean to the target
+//! and every seed to 8 cm.
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -15,8 +17,19 @@ use simx_estimation::synthetic::{waypoint_drive, Slip, World};
 use simx_geometry::angdiff;
 use std::time::Instant;
 
+/// The two rooms with their divider 0.1 m thick, as the simulator's walls
+/// are: a wall of no thickness, seen from both sides, is one surface to a
+/// map that tells a wall's two faces apart ([`simx_estimation::ndt`]).
 fn building() -> World {
-    World::two_rooms()
+    let mut world = World::two_rooms();
+    let divider = ([-1.0, -4.0], [-1.0, 1.0]);
+    world.walls.retain(|w| *w != divider);
+    world.walls.extend([
+        ([-1.05, -4.0], [-1.05, 1.0]),
+        ([-1.05, 1.0], [-0.95, 1.0]),
+        ([-0.95, 1.0], [-0.95, -4.0]),
+    ]);
+    world
 }
 
 struct Errors {
