@@ -35,6 +35,14 @@ struct Sums {
     vy: f64,
 }
 
+/// One side of a cell: its points' sums and the line fitted to them,
+/// refitted whenever a point joins (at most [`FULL`] times).
+#[derive(Debug, Clone, Copy, Default)]
+struct Side {
+    sums: Sums,
+    line: Option<Patch>,
+}
+
 /// A surface patch: a point on it and its unit normal.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Patch {
@@ -54,7 +62,7 @@ pub struct NdtMap {
     rows: usize,
     /// Per cell, its two sides: the hits seen from one side of its surface
     /// and those seen from the other.
-    cells: Vec<[Sums; 2]>,
+    cells: Vec<[Side; 2]>,
 }
 
 impl NdtMap {
@@ -86,7 +94,7 @@ impl NdtMap {
             cell,
             cols,
             rows,
-            cells: vec![[Sums::default(); 2]; cols * rows],
+            cells: vec![[Side::default(); 2]; cols * rows],
         })
     }
 
@@ -114,12 +122,13 @@ impl NdtMap {
         let Some(i) = self.index(p) else {
             return;
         };
-        let Some(s) = self.cells[i].iter_mut().find(|s| s.takes(view)) else {
+        let Some(side) = self.cells[i].iter_mut().find(|s| s.takes(view)) else {
             return;
         };
-        if s.n >= FULL {
+        if side.sums.n >= FULL {
             return;
         }
+        let s = &mut side.sums;
         s.n += 1.0;
         s.vx += view[0];
         s.vy += view[1];
@@ -128,6 +137,7 @@ impl NdtMap {
         s.xx += p[0] * p[0];
         s.xy += p[0] * p[1];
         s.yy += p[1] * p[1];
+        side.line = fit(s);
     }
 
     /// The line patch, of the cell containing `p`, that a hit at `p` seen
@@ -136,10 +146,11 @@ impl NdtMap {
     /// fifth of the spread along it) and the sensor not behind it, the one
     /// that faces the sensor most squarely.
     pub fn patch(&self, p: [f64; 2], sensor: [f64; 2]) -> Option<Patch> {
-        let view = unit(sensor[0] - p[0], sensor[1] - p[1])?;
+        // Unnormalised: only the sign and the order of the cosines matter.
+        let view = [sensor[0] - p[0], sensor[1] - p[1]];
         self.cells[self.index(p)?]
             .iter()
-            .filter_map(fit)
+            .filter_map(|side| side.line)
             .map(|patch| (patch.facing(view), patch))
             .filter(|(facing, _)| *facing > 0.0)
             .max_by(|a, b| a.0.total_cmp(&b.0))
@@ -147,21 +158,21 @@ impl NdtMap {
     }
 }
 
-impl Sums {
+impl Side {
     /// Whether a hit seen along the unit vector `view` (hit to sensor)
     /// belongs to this side of a cell: the side has no line yet, or its
     /// line does not have the sensor behind it. (Sending hits to the other
     /// side by their direction before there is a line split noisy lines
     /// seen from far apart: the synthetic test's RMS 0.03 → 0.26 m.)
     fn takes(&self, view: [f64; 2]) -> bool {
-        fit(self).is_none_or(|patch| patch.facing(view) > 0.0)
+        self.line.is_none_or(|patch| patch.facing(view) > 0.0)
     }
 }
 
 impl Patch {
     /// The cosine between the normal and `view`, the unit vector from a hit
     /// towards the sensor that saw it: 1 seen square on from the front, 0
-    /// grazing, −1 from behind.
+    /// grazing, −1 from behind (scaled by `view`'s length if not a unit).
     pub fn facing(&self, view: [f64; 2]) -> f64 {
         self.normal[0] * view[0] + self.normal[1] * view[1]
     }
