@@ -182,22 +182,28 @@ impl PoseEstimator {
     }
 }
 
-/// The matcher's settings for the mapped area: the library's defaults
-/// (0.25 m and 0.5 m cells; the ones tried instead, 0.2 m and 0.35 m,
-/// did no better on `thesis_room`), with what wheel slip needs (measured
-/// with `--slip realistic`, `thesis_room` seeds 1–5, `trs_house` and
-/// `maze` grid): the scan's information is discarded along a direction it
-/// pins down to less than 4.5 mm (the map being built dragged the estimate
-/// back along walls: `trs_house` 1.86 m RMS, lost, against 0.06 m), a turn
-/// on the spot corrects the heading only (single matches jumped 3–9 cm),
-/// and a point's σ is 5 cm, not 2 cm: neighbouring points share their
-/// cell's error, and a pose as sure as 600 independent points made it was
-/// overconfident (1 mm) and held the next match (`thesis_room` mean RMS
-/// 4.3 → 3.9 cm, `trs_house` 8 → 6 cm).
+/// The matcher's settings for the mapped area (measured with `--slip
+/// realistic` on `thesis_room` seeds 1–5, `trs_house` and `maze` grid, and
+/// `gen:office:1`–`2`, `gen:spiral:1`, `gen:cluttered:1`, `gen:maze:6`
+/// grid): cells of 0.125, 0.25 and 0.5 m, a point's σ 3 cm, and a turn on
+/// the spot correcting the heading only (single matches jumped 3–9 cm).
+/// The finer finest level sees door jambs and wall ends, the along-track
+/// features of a corridor, that a 0.25 m cell holding a wall's end face
+/// and its side together loses (no line fits them): with 0.25 and 0.5 m
+/// cells `trs_house` was 9 cm RMS, drifting with the slip along its
+/// corridors. With them the scan's information is used in every
+/// direction: discarding it where it pins the pose down to less than
+/// 4.5 mm ([`ScanMatchConfig::min_information`], needed while a wall's far
+/// face was matched to its near face's line) cost `trs_house` 2.3 → 6.4 cm
+/// and `thesis_room` up to 0.7 → 2.3 cm. σ: 2 cm made a pose so sure
+/// that it held the next match (`trs_house` 17 cm RMS); 3, 4, 5 and 8 cm
+/// gave `thesis_room` 0.3–0.4, 0.3–0.7, 0.5–0.7 and 0.6–1.1 cm RMS.
 fn slam_config(area: ([f64; 2], [f64; 2])) -> ScanMatchConfig {
     ScanMatchConfig {
-        scan_sigma: 0.05,
-        min_information: 5e4,
+        cell: 0.125,
+        levels: 3,
+        scan_sigma: 0.03,
+        min_information: 0.0,
         turn_translation: 0.01,
         ..ScanMatchConfig::for_area(area.0, area.1)
     }
