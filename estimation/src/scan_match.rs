@@ -93,7 +93,7 @@ impl ScanMatchConfig {
             // step) the weak information is real (far walls at grazing
             // angles) and discarding it, or a turn's translation, costs
             // more than the drag it avoids (mean RMS 0.029 → 0.033–0.05 m);
-            // `simx-explore --pose slam` turns both on.
+            // `simx-explore --pose slam` turns the second on.
             min_information: 0.0,
             turn_translation: 0.0,
         }
