@@ -16,7 +16,9 @@
 //! - [`scan_match`]: scan-matching SLAM (Gauss–Newton matching of each scan
 //!   against the map being built, a normal-distributions map ([`ndt`]),
 //!   fused with odometry as an information-filter prior; [`degeneracy`]:
-//!   what a match may change where the scan constrains little);
+//!   what a match may change where the scan constrains little;
+//!   [`scan_normals`]: each hit's local surface normal, so that it matches
+//!   only a line of its direction);
 //! - [`mcl`]: Monte Carlo localisation on a known occupancy map with a
 //!   likelihood field, including global localisation; [`kld`]: its
 //!   particle count adapted by KLD-sampling;
@@ -88,6 +90,7 @@ pub mod odometry;
 pub mod pose;
 pub mod random;
 pub mod scan_match;
+pub mod scan_normals;
 pub mod synthetic;
 
 pub use error::EstimationError;

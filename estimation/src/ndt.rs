@@ -191,9 +191,26 @@ fn fit(s: &Sums) -> Option<Patch> {
         return None;
     }
     let m = [s.x / s.n, s.y / s.n];
-    let sxx = s.xx / s.n - m[0] * m[0];
-    let syy = s.yy / s.n - m[1] * m[1];
-    let sxy = s.xy / s.n - m[0] * m[1];
+    let [nx, ny] = line_normal(
+        s.xx / s.n - m[0] * m[0],
+        s.xy / s.n - m[0] * m[1],
+        s.yy / s.n - m[1] * m[1],
+    )?;
+    let side = if nx * s.vx + ny * s.vy < 0.0 {
+        -1.0
+    } else {
+        1.0
+    };
+    Some(Patch {
+        mean: m,
+        normal: [side * nx, side * ny],
+    })
+}
+
+/// The unit normal (either sign) of points whose covariance is `sxx`,
+/// `sxy`, `syy` (m²), if they lie along a line: the spread across it below
+/// a fifth of the spread along it.
+pub(crate) fn line_normal(sxx: f64, sxy: f64, syy: f64) -> Option<[f64; 2]> {
     let half = 0.5 * (sxx + syy);
     let root = libm::sqrt((0.25 * (sxx - syy) * (sxx - syy) + sxy * sxy).max(0.0));
     let (big, small) = (half + root, (half - root).max(0.0));
@@ -208,16 +225,7 @@ fn fit(s: &Sums) -> Option<Patch> {
     } else {
         (0.0, 1.0)
     };
-    let [nx, ny] = unit(nx, ny)?;
-    let side = if nx * s.vx + ny * s.vy < 0.0 {
-        -1.0
-    } else {
-        1.0
-    };
-    Some(Patch {
-        mean: m,
-        normal: [side * nx, side * ny],
-    })
+    unit(nx, ny)
 }
 
 #[cfg(test)]

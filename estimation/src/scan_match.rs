@@ -25,8 +25,12 @@ use crate::error::{check_finite, EstimationError};
 use crate::ndt::NdtMap;
 use crate::odometry::{propagate, OdometryNoise};
 use crate::pose::{between, compose, to_world, Increment, Pose};
+use crate::scan_normals::local_normals;
 use nalgebra::{Matrix3, Vector3};
 use simx_geometry::{angdiff, wrap_to_pi};
+
+/// A hit with a local normal matches only a line within 30° of it.
+const NORMAL_COS: f64 = 0.866;
 
 /// Settings of the matcher.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -47,6 +51,10 @@ pub struct ScanMatchConfig {
     pub sensor_origin: [f64; 2],
     /// Hits closer than this to the sensor are ignored, metres.
     pub min_range: f64,
+    /// Radius of the neighbourhood along the scan that gives a hit its
+    /// local normal ([`crate::scan_normals`]), metres (0: none, every hit
+    /// may match any line it faces).
+    pub normal_radius: f64,
     /// Assumed σ of a point's distance from its cell's line, metres.
     pub scan_sigma: f64,
     /// The odometry noise model of the prior.
@@ -77,6 +85,11 @@ impl ScanMatchConfig {
             iterations: 8,
             sensor_origin: [-0.000234, -0.23],
             min_range: 0.1,
+            // Off by default: on the two-room test's noisy scans (1 % of
+            // the range) the normals of 7 hits are rough and the test
+            // costs more (mean RMS 0.029 → 0.032 m); `simx-explore --pose
+            // slam`, on exact scans, turns it on.
+            normal_radius: 0.0,
             scan_sigma: 0.02,
             // Looser than the slip itself: a prior as tight as the odometry's
             // true noise follows a systematic slip (3 % of every step, each
@@ -191,6 +204,11 @@ impl ScanMatchSlam {
             .filter(|p| (p[0] - so[0]) * (p[0] - so[0]) + (p[1] - so[1]) * (p[1] - so[1]) >= min2)
             .collect();
         if self.last_insert.is_some() && pts.len() >= 10 {
+            let normals = if self.config.normal_radius > 0.0 {
+                local_normals(&pts, self.config.normal_radius)
+            } else {
+                vec![None; pts.len()]
+            };
             let predicted = self.pose;
             let omega = (self.prior + Matrix3::from_diagonal_element(1e-12))
                 .try_inverse()
@@ -203,7 +221,8 @@ impl ScanMatchSlam {
             let mut hessian = omega;
             for level in (0..self.maps.len()).rev() {
                 for _ in 0..self.config.iterations {
-                    let (h, more) = self.gauss_newton_step(level, &pts, predicted, &omega, turning);
+                    let (h, more) =
+                        self.gauss_newton_step(level, (&pts, &normals), predicted, &omega, turning);
                     hessian = h;
                     if !more {
                         break;
@@ -233,12 +252,12 @@ impl ScanMatchSlam {
     fn gauss_newton_step(
         &mut self,
         level: usize,
-        pts: &[[f64; 2]],
+        scan: (&[[f64; 2]], &[Option<[f64; 2]>]),
         predicted: Pose,
         omega: &Matrix3<f64>,
         turning: bool,
     ) -> (Matrix3<f64>, bool) {
-        let scan = self.scan_system(level, pts);
+        let scan = self.scan_system(level, scan.0, scan.1);
         let scan = if turning {
             scan.rotation_only()
         } else {
@@ -273,19 +292,26 @@ impl ScanMatchSlam {
     /// The scan's normal equations at the current pose on `level`, the
     /// points associated afresh with their cells' lines (residuals beyond
     /// half a cell, or seen from behind its line, ignored).
-    fn scan_system(&self, level: usize, pts: &[[f64; 2]]) -> ScanSystem {
+    fn scan_system(
+        &self,
+        level: usize,
+        pts: &[[f64; 2]],
+        normals: &[Option<[f64; 2]>],
+    ) -> ScanSystem {
         let (s, c) = libm::sincos(self.pose[2]);
         let w = 1.0 / (self.config.scan_sigma * self.config.scan_sigma);
         let gate = 0.5 * self.maps[level][0].cell();
         let sensor = to_world(self.pose, self.config.sensor_origin);
         let mut h = Matrix3::zeros();
         let mut b = Vector3::zeros();
-        for p in pts {
+        for (p, normal) in pts.iter().zip(normals) {
             let q = to_world(self.pose, *p);
+            let normal = normal.map(|n| [c * n[0] - s * n[1], s * n[0] + c * n[1]]);
             for patch in self.maps[level].iter().filter_map(|m| m.patch(q, sensor)) {
                 let n = patch.normal;
                 let r = n[0] * (q[0] - patch.mean[0]) + n[1] * (q[1] - patch.mean[1]);
-                if r.abs() > gate {
+                let along = normal.is_none_or(|m| (m[0] * n[0] + m[1] * n[1]).abs() >= NORMAL_COS);
+                if r.abs() > gate || !along {
                     continue;
                 }
                 let j = Vector3::new(

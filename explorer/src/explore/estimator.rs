@@ -185,8 +185,11 @@ impl PoseEstimator {
 /// The matcher's settings for the mapped area (measured with `--slip
 /// realistic` on `thesis_room` seeds 1–5, `trs_house` and `maze` grid, and
 /// `gen:office:1`–`2`, `gen:spiral:1`, `gen:cluttered:1`, `gen:maze:6`
-/// grid): cells of 0.125, 0.25 and 0.5 m, a point's σ 3 cm, and a turn on
-/// the spot correcting the heading only (single matches jumped 3–9 cm).
+/// grid): cells of 0.125, 0.25 and 0.5 m, a point's σ 3 cm, a hit matching
+/// only lines within 30° of its local normal (over 0.1 m of the scan;
+/// `gen:maze:6` 3.5 → 1.2 cm RMS, `trs_house` without slip 3.1 → 1.1 cm),
+/// and a turn on the spot correcting the heading only (single matches
+/// jumped 3–9 cm).
 /// The finer finest level sees door jambs and wall ends, the along-track
 /// features of a corridor, that a 0.25 m cell holding a wall's end face
 /// and its side together loses (no line fits them): with 0.25 and 0.5 m
@@ -203,6 +206,7 @@ fn slam_config(area: ([f64; 2], [f64; 2])) -> ScanMatchConfig {
         cell: 0.125,
         levels: 3,
         scan_sigma: 0.03,
+        normal_radius: 0.1,
         min_information: 0.0,
         turn_translation: 0.01,
         ..ScanMatchConfig::for_area(area.0, area.1)
