@@ -35,14 +35,6 @@ struct Sums {
     vy: f64,
 }
 
-/// One side of a cell: its points' sums and the line fitted to them,
-/// refitted whenever a point joins (at most [`FULL`] times).
-#[derive(Debug, Clone, Copy, Default)]
-struct Side {
-    sums: Sums,
-    line: Option<Patch>,
-}
-
 /// A surface patch: a point on it and its unit normal.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Patch {
@@ -60,9 +52,13 @@ pub struct NdtMap {
     cell: f64,
     cols: usize,
     rows: usize,
-    /// Per cell, its two sides: the hits seen from one side of its surface
-    /// and those seen from the other.
-    cells: Vec<[Side; 2]>,
+    /// Per cell, the sums of its two sides: the hits seen from one side of
+    /// its surface and those seen from the other.
+    sums: Vec<[Sums; 2]>,
+    /// Per cell, the lines fitted to its sides, refitted whenever a point
+    /// joins (at most [`FULL`] times); apart from the sums, so that
+    /// matching reads only these.
+    lines: Vec<[Option<Patch>; 2]>,
 }
 
 impl NdtMap {
@@ -94,7 +90,8 @@ impl NdtMap {
             cell,
             cols,
             rows,
-            cells: vec![[Side::default(); 2]; cols * rows],
+            sums: vec![[Sums::default(); 2]; cols * rows],
+            lines: vec![[None; 2]; cols * rows],
         })
     }
 
@@ -104,10 +101,15 @@ impl NdtMap {
     }
 
     fn index(&self, p: [f64; 2]) -> Option<usize> {
-        let cx = libm::floor((p[0] - self.origin[0]) / self.cell);
-        let cy = libm::floor((p[1] - self.origin[1]) / self.cell);
-        (cx >= 0.0 && cy >= 0.0 && (cx as usize) < self.cols && (cy as usize) < self.rows)
-            .then(|| cy as usize * self.cols + cx as usize)
+        let fx = (p[0] - self.origin[0]) / self.cell;
+        let fy = (p[1] - self.origin[1]) / self.cell;
+        // Truncation is the floor for these non-negative values (and NaN
+        // fails the test).
+        if !(fx >= 0.0 && fy >= 0.0) {
+            return None;
+        }
+        let (cx, cy) = (fx as usize, fy as usize);
+        (cx < self.cols && cy < self.rows).then(|| cy * self.cols + cx)
     }
 
     /// Adds a hit point `p` seen from `sensor` (world metres) to the side
@@ -122,13 +124,13 @@ impl NdtMap {
         let Some(i) = self.index(p) else {
             return;
         };
-        let Some(side) = self.cells[i].iter_mut().find(|s| s.takes(view)) else {
+        let Some(k) = (0..2).find(|&k| takes(self.lines[i][k], view)) else {
             return;
         };
-        if side.sums.n >= FULL {
+        let s = &mut self.sums[i][k];
+        if s.n >= FULL {
             return;
         }
-        let s = &mut side.sums;
         s.n += 1.0;
         s.vx += view[0];
         s.vy += view[1];
@@ -137,7 +139,7 @@ impl NdtMap {
         s.xx += p[0] * p[0];
         s.xy += p[0] * p[1];
         s.yy += p[1] * p[1];
-        side.line = fit(s);
+        self.lines[i][k] = fit(s);
     }
 
     /// The line patch, of the cell containing `p`, that a hit at `p` seen
@@ -148,25 +150,24 @@ impl NdtMap {
     pub fn patch(&self, p: [f64; 2], sensor: [f64; 2]) -> Option<Patch> {
         // Unnormalised: only the sign and the order of the cosines matter.
         let view = [sensor[0] - p[0], sensor[1] - p[1]];
-        self.cells[self.index(p)?]
-            .iter()
-            .filter_map(|side| side.line)
-            .map(|patch| (patch.facing(view), patch))
-            .filter(|(facing, _)| *facing > 0.0)
-            .max_by(|a, b| a.0.total_cmp(&b.0))
-            .map(|(_, patch)| patch)
+        let mut best: Option<(f64, Patch)> = None;
+        for line in self.lines[self.index(p)?].iter().flatten() {
+            let facing = line.facing(view);
+            if facing > 0.0 && best.is_none_or(|(most, _)| facing >= most) {
+                best = Some((facing, *line));
+            }
+        }
+        best.map(|(_, line)| line)
     }
 }
 
-impl Side {
-    /// Whether a hit seen along the unit vector `view` (hit to sensor)
-    /// belongs to this side of a cell: the side has no line yet, or its
-    /// line does not have the sensor behind it. (Sending hits to the other
-    /// side by their direction before there is a line split noisy lines
-    /// seen from far apart: the synthetic test's RMS 0.03 → 0.26 m.)
-    fn takes(&self, view: [f64; 2]) -> bool {
-        self.line.is_none_or(|patch| patch.facing(view) > 0.0)
-    }
+/// Whether a hit seen along the unit vector `view` (hit to sensor) belongs
+/// to the side of a cell whose line is `line`: the side has no line yet, or
+/// its line does not have the sensor behind it. (Sending hits to the other
+/// side by their direction before there is a line split noisy lines seen
+/// from far apart: the synthetic test's RMS 0.03 → 0.26 m.)
+fn takes(line: Option<Patch>, view: [f64; 2]) -> bool {
+    line.is_none_or(|patch| patch.facing(view) > 0.0)
 }
 
 impl Patch {

@@ -25,27 +25,29 @@ pub fn local_normals(points: &[[f64; 2]], radius: f64) -> Vec<Option<[f64; 2]>> 
 
 fn normal_at(points: &[[f64; 2]], i: usize, radius: f64) -> Option<[f64; 2]> {
     let p = points[i];
-    let near = |q: &&[f64; 2]| {
-        (q[0] - p[0]) * (q[0] - p[0]) + (q[1] - p[1]) * (q[1] - p[1]) <= radius * radius
-    };
     let window = &points[i.saturating_sub(SPAN)..(i + SPAN + 1).min(points.len())];
-    let (mut n, mut sx, mut sy) = (0.0, 0.0, 0.0);
-    for q in window.iter().filter(near) {
-        n += 1.0;
-        sx += q[0];
-        sy += q[1];
+    // Sums of the offsets from `p`, one pass.
+    let (mut n, mut sx, mut sy, mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    for q in window {
+        let d = [q[0] - p[0], q[1] - p[1]];
+        if d[0] * d[0] + d[1] * d[1] <= radius * radius {
+            n += 1.0;
+            sx += d[0];
+            sy += d[1];
+            sxx += d[0] * d[0];
+            sxy += d[0] * d[1];
+            syy += d[1] * d[1];
+        }
     }
     if n < 3.0 {
         return None;
     }
     let m = [sx / n, sy / n];
-    let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
-    for q in window.iter().filter(near) {
-        let d = [q[0] - m[0], q[1] - m[1]];
-        sxx += d[0] * d[0];
-        sxy += d[0] * d[1];
-        syy += d[1] * d[1];
-    }
+    let (sxx, sxy, syy) = (
+        sxx - n * m[0] * m[0],
+        sxy - n * m[0] * m[1],
+        syy - n * m[1] * m[1],
+    );
     line_normal(sxx / n, sxy / n, syy / n)
 }
 
