@@ -50,6 +50,10 @@ pub struct Patch {
 pub struct NdtMap {
     origin: [f64; 2],
     cell: f64,
+    /// `1 / cell` when that is exact (a cell of a power of two metres, as
+    /// the matcher's 0.125, 0.25 and 0.5 m): a cell's index then takes a
+    /// multiplication, with the same result, instead of a division.
+    exact_inverse: Option<f64>,
     cols: usize,
     rows: usize,
     /// Per cell, the sums of its two sides: the hits seen from one side of
@@ -85,9 +89,11 @@ impl NdtMap {
                 rule: "at most 2^24 cells",
             });
         }
+        let mantissa = cell.to_bits() & ((1u64 << 52) - 1);
         Ok(NdtMap {
             origin,
             cell,
+            exact_inverse: (mantissa == 0).then(|| 1.0 / cell),
             cols,
             rows,
             sums: vec![[Sums::default(); 2]; cols * rows],
@@ -101,8 +107,16 @@ impl NdtMap {
     }
 
     fn index(&self, p: [f64; 2]) -> Option<usize> {
-        let fx = (p[0] - self.origin[0]) / self.cell;
-        let fy = (p[1] - self.origin[1]) / self.cell;
+        let (fx, fy) = match self.exact_inverse {
+            Some(inverse) => (
+                (p[0] - self.origin[0]) * inverse,
+                (p[1] - self.origin[1]) * inverse,
+            ),
+            None => (
+                (p[0] - self.origin[0]) / self.cell,
+                (p[1] - self.origin[1]) / self.cell,
+            ),
+        };
         // Truncation is the floor for these non-negative values (and NaN
         // fails the test).
         if !(fx >= 0.0 && fy >= 0.0) {
@@ -232,6 +246,32 @@ pub(crate) fn line_normal(sxx: f64, sxy: f64, syy: f64) -> Option<[f64; 2]> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A power-of-two cell's index by the exact inverse is the division's.
+    #[test]
+    fn cells_of_a_power_of_two_index_as_by_division() {
+        for cell in [0.125, 0.25, 0.5, 1.0] {
+            let m = NdtMap::new([-3.3, 1.7], [8.0, 8.0], cell).unwrap();
+            assert!(m.exact_inverse.is_some());
+            for k in 0..20_000 {
+                let p = [
+                    -3.3 + 8.0 * (k as f64 * 0.618_034).fract(),
+                    1.7 + k as f64 * 4e-4,
+                ];
+                let fx = (p[0] - m.origin[0]) / cell;
+                let fy = (p[1] - m.origin[1]) / cell;
+                let by_division = (fx >= 0.0 && fy >= 0.0)
+                    .then_some((fx as usize, fy as usize))
+                    .filter(|&(cx, cy)| cx < m.cols && cy < m.rows)
+                    .map(|(cx, cy)| cy * m.cols + cx);
+                assert_eq!(m.index(p), by_division, "cell {cell}, point {p:?}");
+            }
+        }
+        assert!(NdtMap::new([0.0, 0.0], [1.0, 1.0], 0.3)
+            .unwrap()
+            .exact_inverse
+            .is_none());
+    }
 
     #[test]
     fn a_line_of_points_gives_its_normal_and_a_blob_gives_none() {

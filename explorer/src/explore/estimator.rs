@@ -135,15 +135,46 @@ impl PoseEstimator {
     }
 
     /// One step: the wheel angles read after it (radians, fl, rl, rr, fr)
-    /// and its scan (empty when the laser gave none).
+    /// and its scan (empty when the laser gave none); [`PoseEstimator::predict`]
+    /// then [`PoseEstimator::correct`].
     pub fn step(&mut self, wheels: Wheels, scan: Scan<'_>) -> Result<(), EstimationError> {
+        self.predict(wheels)?;
+        self.correct(scan)
+    }
+
+    /// A step's odometry: the wheel angles read after it (radians, fl, rl,
+    /// rr, fr).
+    pub fn predict(&mut self, wheels: Wheels) -> Result<(), EstimationError> {
         let inc = self
             .kinematics
             .body_motion(self.encoders.increments(wheels)?);
         match &mut self.filter {
             Filter::Odometry(dr) => dr.step(inc)?,
+            Filter::Ekf(ekf) => ekf.predict(inc, &self.noise.covariance(inc))?,
+            Filter::Slam { slam, .. } => slam.predict(inc)?,
+        }
+        Ok(())
+    }
+
+    /// Whether [`PoseEstimator::correct`] would use a scan now: always for
+    /// the EKF, once the estimate moved [`MATCH_DISTANCE`] or turned
+    /// [`MATCH_ANGLE`] since the last match for scan matching, never for
+    /// odometry. The loop reads the laser only then.
+    pub fn wants_scan(&self) -> bool {
+        match &self.filter {
+            Filter::Odometry(_) => false,
+            Filter::Ekf(_) => true,
+            Filter::Slam { slam, matched } => match_due(slam.pose(), *matched),
+        }
+    }
+
+    /// The correction by the scan of the step last predicted (empty when
+    /// the laser gave none): landmarks for the EKF, a match when due for
+    /// scan matching, nothing for odometry.
+    pub fn correct(&mut self, scan: Scan<'_>) -> Result<(), EstimationError> {
+        match &mut self.filter {
+            Filter::Odometry(_) => {}
             Filter::Ekf(ekf) => {
-                ekf.predict(inc, &self.noise.covariance(inc))?;
                 if scan.points.len() == scan.hits.len() {
                     let seen: Vec<RangeBearing> = extract(scan.points, scan.hits, &self.cylinders)
                         .iter()
@@ -153,13 +184,7 @@ impl PoseEstimator {
                 }
             }
             Filter::Slam { slam, matched } => {
-                slam.predict(inc)?;
-                let pose = slam.pose();
-                let due = matched.is_none_or(|m| {
-                    libm::hypot(pose[0] - m[0], pose[1] - m[1]) >= MATCH_DISTANCE
-                        || angdiff(pose[2], m[2]).abs() >= MATCH_ANGLE
-                });
-                if due && scan.hits.iter().any(|h| *h) {
+                if match_due(slam.pose(), *matched) && scan.hits.iter().any(|h| *h) {
                     *matched = Some(slam.add_scan(scan.points, scan.hits)?);
                 }
             }
@@ -179,6 +204,15 @@ impl PoseEstimator {
             covariance: std::array::from_fn(|i| std::array::from_fn(|j| p[(i, j)])),
         }
     }
+}
+
+/// Whether a scan match is due at `pose`: none yet, or the pose moved or
+/// turned far enough since the last one at `matched`.
+fn match_due(pose: Pose, matched: Option<Pose>) -> bool {
+    matched.is_none_or(|m| {
+        libm::hypot(pose[0] - m[0], pose[1] - m[1]) >= MATCH_DISTANCE
+            || angdiff(pose[2], m[2]).abs() >= MATCH_ANGLE
+    })
 }
 
 /// The matcher's settings for the mapped area (measured with `--slip

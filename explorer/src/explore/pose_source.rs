@@ -65,13 +65,21 @@ impl Explorer<'_> {
         let Some(wheels) = self.wheel_angles()? else {
             return Ok(());
         };
+        let Some(estimator) = self.source.estimator.as_mut() else {
+            return Ok(());
+        };
+        estimator.predict(wheels)?;
+        // The laser is read only when the estimator will use it.
+        if !estimator.wants_scan() {
+            return Ok(());
+        }
         let (points, hits) = self.robot_frame_scan();
         let scan = Scan {
             points: &points,
             hits: &hits,
         };
         if let Some(estimator) = self.source.estimator.as_mut() {
-            estimator.step(wheels, scan)?;
+            estimator.correct(scan)?;
         }
         Ok(())
     }
