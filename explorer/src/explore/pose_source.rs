@@ -1,8 +1,8 @@
 //! Where the loop reads its pose (`--pose`): the simulator's, as in the
 //! thesis, or an [`PoseEstimator`]'s, fed after every step with the wheel
-//! joint angles (`simxGetJointPosition`, streamed since `youbot_init`) and
-//! the laser scan in the `youBot_center` frame (`youbot_hokuyo` without a
-//! transform).
+//! joint angles (`simxGetJointPosition`, streamed since `youbot_init`) and,
+//! on the steps it uses one, the laser scan in the `youBot_center` frame
+//! (`youbot_hokuyo` without a transform, teammates' bodies left out).
 //!
 //! With an estimator, the simulator's pose is read once at the start (the
 //! known start pose, which puts the estimate in the world frame so that
@@ -14,15 +14,15 @@ use simx_client::trs::{vrchk, youbot_hokuyo};
 use simx_client::{ClientError, OpMode, ReturnCode};
 use simx_geometry::Frame;
 
-/// Margin round a teammate's footprint inside which the estimators ignore
-/// hits, metres: its shared pose's error and a step of its motion.
-const TEAMMATE_MASK: f64 = 0.15;
-
 use crate::error::Result;
 
 use super::estimator::{Estimate, PoseChoice, PoseEstimator, Scan};
 use super::teammates::on_footprint_within;
 use super::Explorer;
+
+/// Margin round a teammate's footprint inside which the estimators ignore
+/// hits, metres: its shared pose's error and a step of its motion.
+const TEAMMATE_MASK: f64 = 0.15;
 
 /// The estimator of one explorer, started on its first reading.
 #[derive(Debug, Clone, Default)]
