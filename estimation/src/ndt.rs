@@ -118,11 +118,13 @@ impl NdtMap {
             ),
         };
         // Truncation is the floor for these non-negative values (and NaN
-        // fails the test).
+        // fails the test). Through i64, whose conversion is one instruction
+        // where x86-64 has none for an unsigned one: the same cell, as a
+        // value too large for either saturates past every column.
         if !(fx >= 0.0 && fy >= 0.0) {
             return None;
         }
-        let (cx, cy) = (fx as usize, fy as usize);
+        let (cx, cy) = (fx as i64 as usize, fy as i64 as usize);
         (cx < self.cols && cy < self.rows).then(|| cy * self.cols + cx)
     }
 
