@@ -1,6 +1,6 @@
 //! Planar poses and their composition with body-frame increments.
 
-use simx_geometry::wrap_to_pi;
+use simx_geometry::{wrap_to_pi, Frame};
 
 /// A planar pose `[x, y, yaw]`: metres, metres, radians (counter-clockwise).
 pub type Pose = [f64; 3];
@@ -43,32 +43,13 @@ pub fn between(from: Pose, to: Pose) -> Increment {
 
 /// A point given in the frame of `pose`, in the world.
 pub fn to_world(pose: Pose, p: [f64; 2]) -> [f64; 2] {
-    Frame::of(pose).to_world(p)
+    frame(pose).to_world(p)
 }
 
-/// The frame of a pose with its heading's sine and cosine worked out once,
-/// for placing many points (a scan's) in the world: the same values as
-/// [`to_world`] for each.
-#[derive(Debug, Clone, Copy)]
-pub struct Frame {
-    pose: Pose,
-    sin: f64,
-    cos: f64,
-}
-
-impl Frame {
-    /// The frame of `pose`.
-    pub fn of(pose: Pose) -> Frame {
-        let (sin, cos) = libm::sincos(pose[2]);
-        Frame { pose, sin, cos }
-    }
-
-    /// A point given in this frame, in the world.
-    #[inline]
-    pub fn to_world(&self, p: [f64; 2]) -> [f64; 2] {
-        let (s, c, o) = (self.sin, self.cos, self.pose);
-        [o[0] + c * p[0] - s * p[1], o[1] + s * p[0] + c * p[1]]
-    }
+/// The frame of `pose`, its heading's sine and cosine worked out once: for
+/// placing many points (a scan's) in the world, each as [`to_world`] does.
+pub fn frame(pose: Pose) -> Frame {
+    Frame::new([pose[0], pose[1]], pose[2])
 }
 
 #[cfg(test)]
@@ -78,11 +59,11 @@ mod tests {
     #[test]
     fn a_frame_places_points_as_to_world_does_bit_for_bit() {
         let pose = [1.5, -0.25, 2.7];
-        let frame = Frame::of(pose);
+        let placed = frame(pose);
         for p in [[0.0, 0.0], [0.3, -4.9], [-1e-9, 2.0], [1234.5, 0.001]] {
             let (s, c) = libm::sincos(pose[2]);
             let direct = [pose[0] + c * p[0] - s * p[1], pose[1] + s * p[0] + c * p[1]];
-            assert_eq!(frame.to_world(p), direct);
+            assert_eq!(placed.to_world(p), direct);
             assert_eq!(to_world(pose, p), direct);
         }
     }

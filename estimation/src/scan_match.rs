@@ -24,7 +24,7 @@ use crate::degeneracy::ScanSystem;
 use crate::error::{check_finite, EstimationError};
 use crate::ndt::NdtMap;
 use crate::odometry::{propagate, OdometryNoise};
-use crate::pose::{between, compose, Frame, Increment, Pose};
+use crate::pose::{between, compose, frame, Increment, Pose};
 use crate::scan_normals::local_normals;
 use nalgebra::{Matrix3, Vector3};
 use simx_geometry::{angdiff, wrap_to_pi};
@@ -298,15 +298,15 @@ impl ScanMatchSlam {
         pts: &[[f64; 2]],
         normals: &[Option<[f64; 2]>],
     ) -> ScanSystem {
-        let frame = Frame::of(self.pose);
-        let (s, c) = libm::sincos(self.pose[2]);
+        let placed = frame(self.pose);
+        let (s, c) = (placed.rotation.sin, placed.rotation.cos);
         let w = 1.0 / (self.config.scan_sigma * self.config.scan_sigma);
         let gate = 0.5 * self.maps[level][0].cell();
-        let sensor = frame.to_world(self.config.sensor_origin);
+        let sensor = placed.to_world(self.config.sensor_origin);
         let mut h = Matrix3::zeros();
         let mut b = Vector3::zeros();
         for (p, normal) in pts.iter().zip(normals) {
-            let q = frame.to_world(*p);
+            let q = placed.to_world(*p);
             let normal = normal.map(|n| [c * n[0] - s * n[1], s * n[0] + c * n[1]]);
             for patch in self.maps[level].iter().filter_map(|m| m.patch(q, sensor)) {
                 let n = patch.normal;
@@ -329,10 +329,10 @@ impl ScanMatchSlam {
 
     /// Adds the scan at the current pose to every level.
     fn insert(&mut self, pts: &[[f64; 2]]) {
-        let frame = Frame::of(self.pose);
-        let sensor = frame.to_world(self.config.sensor_origin);
+        let placed = frame(self.pose);
+        let sensor = placed.to_world(self.config.sensor_origin);
         for p in pts {
-            let q = frame.to_world(*p);
+            let q = placed.to_world(*p);
             for map in self.maps.iter_mut().flatten() {
                 map.add(q, sensor);
             }
