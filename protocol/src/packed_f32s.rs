@@ -36,17 +36,6 @@ impl PackedF32s {
         self.bytes.extend_from_slice(&v.to_le_bytes());
     }
 
-    /// Append values in groups of four (a point's x, y, z and distance):
-    /// one capacity check per group rather than per value.
-    #[inline]
-    pub fn push4(&mut self, v: [f32; 4]) {
-        let mut b = [0u8; 16];
-        for (out, x) in b.chunks_exact_mut(4).zip(v) {
-            out.copy_from_slice(&x.to_le_bytes());
-        }
-        self.bytes.extend_from_slice(&b);
-    }
-
     /// Number of values.
     pub fn len(&self) -> usize {
         self.bytes.len() / 4
