@@ -313,11 +313,7 @@ impl Simx {
     /// [`remapi_name`]); for calls without a typed method.
     pub fn call(&mut self, call: Call, mode: OpMode) -> (ReturnCode, Option<Value>) {
         let (rc, value) = self.link().call(call, mode);
-        if rc == ReturnCode::OK {
-            // A later failure that records no reason must not show this one's.
-            crate::failure::clear_on_this_thread();
-        }
-        (rc, value)
+        (forget_failure_if_ok(rc), value)
     }
 
     /// No remApi counterpart (simx's own): [`Simx::synchronous_trigger`]
@@ -328,21 +324,13 @@ impl Simx {
     /// `synchronous_trigger`. A second send before the await is a local
     /// error, and so is an await with nothing sent.
     pub fn send_synchronous_trigger(&mut self) -> ReturnCode {
-        let rc = self.link().send_trigger();
-        if rc == ReturnCode::OK {
-            crate::failure::clear_on_this_thread();
-        }
-        rc
+        forget_failure_if_ok(self.link().send_trigger())
     }
 
     /// The second half of [`Simx::send_synchronous_trigger`]: wait for the
     /// step (up to the connection's time-out).
     pub fn await_synchronous_trigger(&mut self) -> ReturnCode {
-        let rc = self.link().await_trigger();
-        if rc == ReturnCode::OK {
-            crate::failure::clear_on_this_thread();
-        }
-        rc
+        forget_failure_if_ok(self.link().await_trigger())
     }
 
     /// `simxPauseCommunication`: while paused, nothing is sent and calls
@@ -375,6 +363,15 @@ impl Simx {
     pub fn get_in_message_info(&self) -> Option<ReplyHeader> {
         self.link().last_header
     }
+}
+
+/// `rc`, after forgetting this thread's last failure if `rc` is OK: a
+/// later failure that records no reason must not show this one's.
+fn forget_failure_if_ok(rc: ReturnCode) -> ReturnCode {
+    if rc == ReturnCode::OK {
+        crate::failure::clear_on_this_thread();
+    }
+    rc
 }
 
 impl Drop for Simx {
