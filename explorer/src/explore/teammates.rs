@@ -55,13 +55,14 @@ fn pose_from_bytes(bytes: &[u8]) -> Option<(Vec2, f64)> {
     if bytes.len() != 24 {
         return None;
     }
-    let v: Vec<f64> = bytes
-        .chunks_exact(8)
-        .map(|b| f64::from_le_bytes(b.try_into().unwrap_or([0; 8])))
-        .collect();
+    let v: [f64; 3] = std::array::from_fn(|i| {
+        let mut b = [0u8; 8];
+        b.copy_from_slice(&bytes[8 * i..8 * i + 8]);
+        f64::from_le_bytes(b)
+    });
     v.iter()
         .all(|x| x.is_finite())
-        .then(|| ([v[0], v[1]], v[2]))
+        .then_some(([v[0], v[1]], v[2]))
 }
 
 /// The teammates, their poses streaming.
