@@ -14,7 +14,7 @@
 
 use simx_protocol::{PackedF32s, Value};
 
-use crate::world::SensorBeams;
+use crate::world::{sensor_point, SensorBeams};
 
 /// The two packets of one sensor from its half of the scan and the
 /// laser's `range` (metres): 15 values, then 2 + 4 per point (its
@@ -33,8 +33,8 @@ pub(super) fn vision_packets(beams: SensorBeams<'_>, range: f64) -> Value {
     second[4..8].copy_from_slice(&1f32.to_le_bytes());
     // A pass of its own with no branch and no growth check: four floats per point.
     let points = second[8..].chunks_exact_mut(16);
-    for ((out, &d), &(s, c)) in points.zip(beams.ranges).zip(beams.sin_cos) {
-        let p = [(d * s) as f32, 0.0, (d * c) as f32, d as f32];
+    for ((out, &d), &sin_cos) in points.zip(beams.ranges).zip(beams.sin_cos) {
+        let p = sensor_point(d, sin_cos).map(|v| v as f32);
         for (slot, v) in out.chunks_exact_mut(4).zip(p) {
             slot.copy_from_slice(&v.to_le_bytes());
         }

@@ -23,7 +23,7 @@ pub mod slip;
 mod velocity;
 pub mod youbot;
 
-pub use scanning::SensorBeams;
+pub use scanning::{sensor_point, SensorBeams};
 pub use signals::Signals;
 
 use std::collections::BTreeMap;

@@ -11,6 +11,14 @@ use super::raycast::Primitive;
 use super::{Scan, World};
 use crate::error::{Error, Result};
 
+/// A beam's point in its sensor's frame, `(x, y, z, distance)` (see
+/// [`World::sensor_points`]), from its range `d` (metres) and the sine and
+/// cosine of its angle from the view axis.
+#[inline]
+pub fn sensor_point(d: f64, (s, c): (f64, f64)) -> [f64; 4] {
+    [d * s, 0.0, d * c, d]
+}
+
 /// One fastHokuyo sensor's half of a scan ([`World::sensor_beams`]).
 #[derive(Debug, Clone, Copy)]
 pub struct SensorBeams<'a> {
@@ -98,7 +106,7 @@ impl World {
             .ranges
             .iter()
             .zip(beams.sin_cos)
-            .map(|(&d, &(s, c))| [d * s, 0.0, d * c, d]))
+            .map(|(&d, &sin_cos)| sensor_point(d, sin_cos)))
     }
 
     /// One sensor's half of the latest scan of `robot`: its ranges and the
