@@ -124,6 +124,10 @@ pub struct LockstepArgs {
     /// (raw `/stream` clients); 0: no view at all.
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub view_pages: usize,
+    /// Never step a copy of the world ahead of the triggers (the server's
+    /// look-ahead, on by default with two cores or more).
+    #[arg(long)]
+    pub no_lookahead: bool,
 }
 
 /// `simx-bench churn`.

@@ -21,8 +21,11 @@ pub fn lockstep_bench(a: &LockstepArgs) -> anyhow::Result<serde_json::Value> {
     let steps = a.steps;
     let base = simx_scenes::load(&a.scene.scene)?;
     let scene = Arc::new(base.with_robots(a.clients, a.seed.seed)?);
+    let mut lookahead = false;
     let server = sync_server(scene.clone(), |c| {
         c.sim.client_timeout = Duration::from_secs(30);
+        c.sim.lookahead &= !a.no_lookahead;
+        lookahead = c.sim.lookahead;
         if a.view_pages > 0 {
             c.view_bind = Some(([127, 0, 0, 1], 0).into());
         }
@@ -79,6 +82,7 @@ pub fn lockstep_bench(a: &LockstepArgs) -> anyhow::Result<serde_json::Value> {
         "steps_per_s": steps_per_s,
         "aggregate_steps_per_s": steps_per_s * a.clients as f64,
         "view_pages": a.view_pages,
+        "lookahead": lookahead,
         "page_fps_slowest": seen.as_ref().map(|s| s.slowest_fps),
         "page_fps_mean": seen.as_ref().map(|s| s.mean_fps),
     }))

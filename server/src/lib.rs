@@ -17,6 +17,7 @@ pub mod logging;
 pub mod net;
 pub mod record;
 pub mod sim;
+mod task;
 pub mod view;
 pub mod world;
 

@@ -56,6 +56,12 @@ struct Args {
     /// Start the simulation without waiting for a client's start.
     #[arg(long)]
     autostart: bool,
+    /// Never step a copy of the world ahead of the lockstep triggers. By
+    /// default, with two cores or more, the server steps one while the
+    /// clients think and takes it when their commands changed nothing:
+    /// the same results, sooner.
+    #[arg(long)]
+    no_lookahead: bool,
     /// Write every applied command and every step's digest to FILE.
     #[arg(long, value_name = "FILE")]
     record: Option<PathBuf>,
@@ -205,6 +211,7 @@ fn run(args: Args) -> anyhow::Result<()> {
     config.sim.seed = args.seed.unwrap_or(scene.seed);
     config.sim.client_timeout = Duration::from_secs_f64(args.client_timeout);
     config.sim.autostart = args.autostart;
+    config.sim.lookahead &= !args.no_lookahead;
     config.sim.sync_clients = args.sync_clients;
     config.sim.record = args.record;
     config.sim.mcap = args.mcap;

@@ -67,7 +67,8 @@ pub struct ServerConfig {
 impl ServerConfig {
     /// Defaults for a scene: real-time pacing, barrier lockstep, 10 s client
     /// time-out, 1024 clients, 10 s for a handshake and for a stalled frame,
-    /// 1 GiB for large frames being read, no ZMQ listener.
+    /// 1 GiB for large frames being read, no ZMQ listener; look-ahead on
+    /// machines with two cores or more.
     pub fn new(scene: Arc<simx_scenes::Scene>) -> ServerConfig {
         ServerConfig {
             sim: SimConfig {
@@ -81,6 +82,7 @@ impl ServerConfig {
                 record: None,
                 view: None,
                 mcap: None,
+                lookahead: std::thread::available_parallelism().is_ok_and(|n| n.get() >= 2),
             },
             max_clients: DEFAULT_MAX_CLIENTS,
             handshake_timeout: Duration::from_secs(10),

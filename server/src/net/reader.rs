@@ -106,7 +106,8 @@ impl<F: Framing> FrameReader<F> {
     ///
     /// With a spin set, and while recent frames came within it, the socket
     /// is polled before the task sleeps: a lone lockstep client's next
-    /// request then costs no wake-up of the server thread.
+    /// request then costs no wake-up of the server thread. The task yields
+    /// once before it spins, so that other ready tasks are not held up.
     ///
     /// A frame over [`BUFFER_KEEP`] bytes is read only once it has room in
     /// the shared frame memory, and every frame must arrive whole within
@@ -115,6 +116,11 @@ impl<F: Framing> FrameReader<F> {
         let asked = Instant::now();
         let spin_until =
             (!self.spin.is_zero() && self.gap_estimate < self.spin).then(|| asked + self.spin);
+        if spin_until.is_some() && !self.frame_buffered() {
+            // A spin holds the thread: the runtime's other tasks that are
+            // ready (the simulation's look-ahead) run first.
+            crate::task::after_woken_tasks().await;
+        }
         loop {
             if let Some(size) = self.framing.frame_size(&self.buf)? {
                 self.check_limit(size)?;

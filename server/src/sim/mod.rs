@@ -17,6 +17,7 @@
 //! | `clients.rs` | the client registry: who is connected, synchronous, claims which robot |
 //! | `batch.rs` | running one batch: wire modes, streams, the reply |
 //! | `lockstep.rs` | the barrier: when synchronous clients step the world, and deferred triggers |
+//! | `lookahead.rs` | the next step, computed while the clients think, and used if they changed nothing |
 //! | `budget.rs` | the reply budget that keeps any reply within one frame |
 //! | `recording.rs` | applying world commands and stepping, with the record |
 //! | `viewing.rs` | the live view and MCAP log: frames after steps, map signals (kept out of the world) |
@@ -33,6 +34,7 @@ mod clients;
 mod handle;
 mod hokuyo_packets;
 mod lockstep;
+mod lookahead;
 mod recording;
 pub(crate) mod viewing;
 
@@ -43,6 +45,7 @@ use std::time::{Duration, Instant};
 use simx_scenes::Scene;
 use tokio::sync::mpsc::error::TryRecvError;
 use tokio::sync::mpsc::UnboundedReceiver;
+use tracing::info;
 
 use crate::error::Result;
 use crate::record::Recorder;
@@ -103,6 +106,11 @@ pub struct SimConfig {
     pub view: Option<simx_view::ViewHub>,
     /// Log the run to this MCAP file (Foxglove's schemas; see [`crate::view`]).
     pub mcap: Option<std::path::PathBuf>,
+    /// In lockstep, step a copy of the world while the clients think, and
+    /// take that step when their commands left the world as it was (see
+    /// `lookahead.rs`). The results are the same either way; only the
+    /// time of a round trip changes. Worth it with a core to spare.
+    pub lookahead: bool,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -129,6 +137,7 @@ struct Sim {
     recorder: Option<Recorder>,
     view: ViewTap,
     next_free_step: Instant,
+    lookahead: lookahead::Lookahead,
 }
 
 /// Steps run back to back in fast mode before the task lets the connections run.
@@ -186,6 +195,12 @@ async fn run_sim(config: SimConfig, mut rx: UnboundedReceiver<SimMsg>) -> Result
         sim.advance();
         if sim.world.steps() == steps {
             sim.view_idle();
+        } else if sim.wants_lookahead() {
+            // The connections write the step's replies first; the guess fills the wait for the next triggers.
+            crate::task::after_woken_tasks().await;
+            if rx.is_empty() {
+                sim.lookahead.prepare(&sim.world);
+            }
         }
         sim.flush_record_if_due();
     }
@@ -227,6 +242,7 @@ impl Sim {
             recorder,
             view,
             next_free_step: Instant::now(),
+            lookahead: lookahead::Lookahead::default(),
             config,
         })
     }
@@ -254,6 +270,16 @@ impl Sim {
             SimMsg::Disconnect { client } => self.remove_client(client, "disconnected"),
             SimMsg::Shutdown => {}
         }
+    }
+
+    /// Whether to step a copy of the world for the next triggers: running in
+    /// lockstep, with look-ahead on, no guess made yet, and guesses paying
+    /// (see [`lookahead::Lookahead::due`]).
+    fn wants_lookahead(&self) -> bool {
+        self.config.lookahead
+            && self.state == RunState::Running
+            && self.any_synchronous()
+            && self.lookahead.due()
     }
 
     /// Running, with nobody synchronous and a pacing that steps on its own.
@@ -309,6 +335,10 @@ impl Sim {
 
     /// Answer every pending call with a shutdown, and complete the record.
     fn shutdown(&mut self) {
+        let (hits, misses) = (self.lookahead.hits, self.lookahead.misses);
+        if hits + misses > 0 {
+            info!(hits, misses, "steps computed ahead: taken, and not taken");
+        }
         for c in self.clients.values_mut() {
             if let Some(p) = c.pending.take() {
                 let _ = p.reply.send(Answer::Shutdown);

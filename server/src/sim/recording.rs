@@ -25,11 +25,11 @@ impl Sim {
         Ok(Value::None)
     }
 
-    /// One world step, and its digest in the record.
+    /// One world step (the one computed ahead, if it still holds), and its
+    /// digest in the record.
     pub(super) fn step(&mut self) {
         self.started_stepping = true;
-        self.world.step();
-        let digest = self.world.digest();
+        let digest = self.lookahead.step(&mut self.world);
         self.digest = Some(digest);
         if let Some(rec) = &mut self.recorder {
             if let Err(e) = rec.write(&RecordEntry::Step {

@@ -19,6 +19,21 @@ impl World {
     /// RNG's position too.
     pub fn digest(&self) -> u64 {
         let mut h = StateHasher::new();
+        self.write_state(&mut h);
+        h.finish()
+    }
+
+    /// The serialisation [`World::digest`] hashes, word for word, in `out`
+    /// (emptied first). It holds everything a step reads that a client can
+    /// change, so two worlds of one scene whose words are equal take the
+    /// same step, bit for bit.
+    pub fn state_words(&self, out: &mut StateWords) {
+        out.0.clear();
+        self.write_state(out);
+    }
+
+    /// The canonical serialisation of the dynamic state, into `h`.
+    fn write_state(&self, h: &mut impl StateSink) {
         h.u64(self.steps);
         h.u64(self.seed);
         h.u128(self.rng.get_word_pos());
@@ -77,7 +92,38 @@ impl World {
             }
             h.u128(slip.word_pos());
         }
-        h.finish()
+    }
+}
+
+/// Where the canonical serialisation goes: 64-bit words and byte strings.
+trait StateSink {
+    fn u64(&mut self, v: u64);
+    fn bytes(&mut self, b: &[u8]);
+    fn u128(&mut self, v: u128) {
+        self.u64(v as u64);
+        self.u64((v >> 64) as u64);
+    }
+    fn f64(&mut self, v: f64) {
+        self.u64(v.to_bits());
+    }
+}
+
+/// The serialisation itself (see [`World::state_words`]): a byte string
+/// becomes its length, then its bytes eight to a word.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct StateWords(Vec<u64>);
+
+impl StateSink for StateWords {
+    fn u64(&mut self, v: u64) {
+        self.0.push(v);
+    }
+    fn bytes(&mut self, b: &[u8]) {
+        self.0.push(b.len() as u64);
+        for chunk in b.chunks(8) {
+            let mut word = [0; 8];
+            word[..chunk.len()].copy_from_slice(chunk);
+            self.0.push(u64::from_le_bytes(word));
+        }
     }
 }
 
@@ -93,6 +139,12 @@ impl StateHasher {
     fn new() -> StateHasher {
         StateHasher(OFFSET_BASIS)
     }
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
+impl StateSink for StateHasher {
     /// The length as one word, then each byte: `h = (h ^ byte) · prime`.
     fn bytes(&mut self, b: &[u8]) {
         self.u64(b.len() as u64);
@@ -109,15 +161,5 @@ impl StateHasher {
         self.0 ^= v;
         self.0 = self.0.wrapping_mul(PRIME);
         self.0 ^= self.0 >> 29;
-    }
-    fn u128(&mut self, v: u128) {
-        self.u64(v as u64);
-        self.u64((v >> 64) as u64);
-    }
-    fn f64(&mut self, v: f64) {
-        self.u64(v.to_bits());
-    }
-    fn finish(&self) -> u64 {
-        self.0
     }
 }

@@ -23,6 +23,7 @@ pub mod slip;
 mod velocity;
 pub mod youbot;
 
+pub use digest::StateWords;
 pub use scanning::{sensor_point, SensorBeams};
 pub use signals::Signals;
 
@@ -316,6 +317,26 @@ impl World {
                 expected: "a vision sensor",
             }),
         }
+    }
+
+    /// Take `other`'s dynamic state (the robots, the step count, the
+    /// generators, the signals), keeping this world's static geometry and
+    /// scratch buffers. Both must be worlds of one scene
+    /// ([`World::same_scene`]); then this world steps as `other` would.
+    pub fn copy_state_from(&mut self, other: &World) {
+        debug_assert!(self.same_scene(other), "a state copied across scenes");
+        self.seed = other.seed;
+        self.robots.clone_from(&other.robots);
+        self.steps = other.steps;
+        self.rng.clone_from(&other.rng);
+        self.slip.clone_from(&other.slip);
+        self.signals.clone_from(&other.signals);
+    }
+
+    /// Whether both worlds were made for the same scene (the same
+    /// [`Arc`]), and so share their static geometry.
+    pub fn same_scene(&self, other: &World) -> bool {
+        Arc::ptr_eq(&self.scene, &other.scene)
     }
 
     /// Advance exactly one time step.
