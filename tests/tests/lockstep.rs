@@ -306,3 +306,54 @@ fn pausing_answers_a_waiting_trigger() {
     );
     assert_eq!(other.get_ping_time().0, ReturnCode::OK);
 }
+
+/// A client that holds its wheel targets for ten steps at a time and sets
+/// a signal now and then, on a server that steps ahead and on one that
+/// does not: the same digest after every step, and the same record, byte
+/// for byte (the guesses leave no trace in the results).
+#[test]
+fn stepping_ahead_changes_no_digest_and_no_record() {
+    let dir = std::env::temp_dir().join(format!("simx-lookahead-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let run = |lookahead: bool| {
+        let file = dir.join(format!("run-{lookahead}.simxrec"));
+        let f2 = file.clone();
+        let server = spawn_with("thesis_room", move |c| {
+            c.sim.record = Some(f2);
+            c.sim.lookahead = lookahead;
+        });
+        let mut c = connect(&server, "holder");
+        c.set_integer_signal("handle_xy_sensor", 2, OpMode::OneshotWait);
+        c.start_simulation(OpMode::OneshotWait);
+        c.synchronous(true);
+        let h = wheels(&mut c, "");
+        let mut digests = Vec::new();
+        for k in 0..150 {
+            if k % 10 == 0 {
+                for (j, w) in h.iter().enumerate() {
+                    let v = libm::sin(k as f64 * 0.3) * 6.0 + j as f64;
+                    c.set_joint_target_velocity(*w, v, OpMode::Oneshot);
+                }
+            }
+            if k % 25 == 7 {
+                c.set_float_signal("gain", k as f64, OpMode::Oneshot);
+            }
+            assert_eq!(c.synchronous_trigger(), ReturnCode::OK);
+            let (rc, step, d) = c.get_digest(OpMode::OneshotWait);
+            assert_eq!((rc, step), (ReturnCode::OK, k + 1));
+            digests.push(d);
+        }
+        drop(c);
+        server.stop().unwrap();
+        (digests, std::fs::read(&file).unwrap())
+    };
+    let (ahead, ahead_record) = run(true);
+    let (plain, plain_record) = run(false);
+    assert_eq!(ahead, plain);
+    assert!(ahead_record == plain_record, "the records differ");
+    assert_eq!(
+        replay(&dir.join("run-true.simxrec")).unwrap(),
+        ReplayOutcome::Ok { steps: 150 }
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

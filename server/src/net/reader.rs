@@ -113,14 +113,14 @@ impl<F: Framing> FrameReader<F> {
     /// the shared frame memory, and every frame must arrive whole within
     /// the stall time-out of its first byte (or of getting its room).
     pub(crate) async fn next(&mut self) -> Result<Option<Incoming<F::Frame>>> {
-        let asked = Instant::now();
-        let spin_until =
-            (!self.spin.is_zero() && self.gap_estimate < self.spin).then(|| asked + self.spin);
-        if spin_until.is_some() && !self.frame_buffered() {
+        let spinning = !self.spin.is_zero() && self.gap_estimate < self.spin;
+        if spinning && !self.frame_buffered() {
             // A spin holds the thread: the runtime's other tasks that are
-            // ready (the simulation's look-ahead) run first.
+            // ready (the simulation's look-ahead) run first, on their own time.
             crate::task::after_woken_tasks().await;
         }
+        let asked = Instant::now();
+        let spin_until = spinning.then(|| asked + self.spin);
         loop {
             if let Some(size) = self.framing.frame_size(&self.buf)? {
                 self.check_limit(size)?;

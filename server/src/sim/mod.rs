@@ -273,13 +273,14 @@ impl Sim {
     }
 
     /// Whether to step a copy of the world for the next triggers: running in
-    /// lockstep, with look-ahead on, no guess made yet, and guesses paying
-    /// (see [`lookahead::Lookahead::due`]).
+    /// lockstep, with look-ahead on, no guess made yet, guesses paying (see
+    /// [`lookahead::Lookahead::due`]) and signals small enough to copy.
     fn wants_lookahead(&self) -> bool {
         self.config.lookahead
             && self.state == RunState::Running
             && self.any_synchronous()
             && self.lookahead.due()
+            && self.world.signals.bytes() <= lookahead::MAX_GUESSED_SIGNAL_BYTES
     }
 
     /// Running, with nobody synchronous and a pacing that steps on its own.
