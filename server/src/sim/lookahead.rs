@@ -79,11 +79,11 @@ impl Lookahead {
     /// Step a copy of `world` as it is now, for [`Lookahead::step`].
     pub fn prepare(&mut self, world: &World) {
         let mut next = match self.spare.take() {
-            Some(mut spare) if spare.same_scene(world) => {
+            Some(mut spare) => {
                 spare.copy_state_from(world);
                 spare
             }
-            _ => world.clone(),
+            None => world.clone(),
         };
         let mut from = std::mem::take(&mut self.spare_words);
         world.state_words(&mut from);

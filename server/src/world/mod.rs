@@ -319,12 +319,15 @@ impl World {
         }
     }
 
-    /// Take `other`'s dynamic state (the robots, the step count, the
-    /// generators, the signals), keeping this world's static geometry and
-    /// scratch buffers. Both must be worlds of one scene
-    /// ([`World::same_scene`]); then this world steps as `other` would.
+    /// Become a copy of `other`, stepping as it would. Of a world of the
+    /// same scene ([`World::same_scene`]) only the dynamic state is taken
+    /// (the robots, the step count, the generators, the signals), and this
+    /// world's static geometry and scratch buffers are kept.
     pub fn copy_state_from(&mut self, other: &World) {
-        debug_assert!(self.same_scene(other), "a state copied across scenes");
+        if !self.same_scene(other) {
+            *self = other.clone();
+            return;
+        }
         self.seed = other.seed;
         self.robots.clone_from(&other.robots);
         self.steps = other.steps;

@@ -200,3 +200,34 @@ fn a_sensor_without_data_is_named_in_the_error_not_its_robot() {
     );
     assert!(text.contains("handle_xy_sensor"), "{text}");
 }
+
+/// A world that copies another's state steps as the other does, whether
+/// it was of the same scene (only the dynamic state is taken) or of
+/// another (it becomes a whole copy).
+#[test]
+fn a_copied_state_steps_as_its_original() {
+    let multi = scene("multi_robot");
+    let mut original = World::new(multi.clone(), 5);
+    original.signals.set_int(HOKUYO_SIGNAL, 2);
+    for (k, h) in wheel_handles(&original, "#0").into_iter().enumerate() {
+        original
+            .set_joint_target_velocity(h, 2.0 + k as f64)
+            .unwrap();
+    }
+    for _ in 0..30 {
+        original.step();
+    }
+    let mut same = World::new(multi, 9);
+    let mut other = World::new(scene("thesis_room"), 5);
+    same.copy_state_from(&original);
+    other.copy_state_from(&original);
+    assert!(same.same_scene(&original) && other.same_scene(&original));
+    for _ in 0..30 {
+        original.step();
+        same.step();
+        other.step();
+        assert_eq!(same.digest(), original.digest());
+        assert_eq!(other.digest(), original.digest());
+        assert_eq!(same.robots(), original.robots());
+    }
+}
