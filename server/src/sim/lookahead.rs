@@ -2,10 +2,10 @@
 //!
 //! In lockstep the server has nothing to do between writing a step's
 //! replies and reading the next triggers, and the clients have nothing to
-//! do while the server steps. Most steps start from a world the clients'
-//! commands left as it was (a robot driving on with the same wheel
-//! targets, a sweep turning at one speed), so the task steps a copy of the
-//! world in that gap ([`Lookahead::prepare`]). When the triggers come,
+//! do while the server steps. Many clients leave the world as it was for
+//! stretches of steps (a robot driving on with the same wheel targets, a
+//! sweep turning at one speed), so the task steps a copy of the world in
+//! that gap ([`Lookahead::prepare`]). When the triggers come,
 //! [`Lookahead::step`] compares the world, word for word, with the state
 //! the copy started from ([`World::state_words`], the words the digest
 //! hashes): equal, and the copy's step is the step, with its digest; not
@@ -48,7 +48,7 @@ struct Ahead {
 #[derive(Debug, Default)]
 pub(super) struct Lookahead {
     ahead: Option<Ahead>,
-    /// A world of the same scene whose buffers the next guess reuses.
+    /// A world whose buffers the next guess reuses.
     spare: Option<World>,
     /// The present world's words, to compare with a guess's.
     now: StateWords,
