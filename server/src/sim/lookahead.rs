@@ -99,19 +99,25 @@ impl Lookahead {
     /// Step `world` by one time step and give its digest: the guess's step
     /// when the guess started from this very state, else a step of its own.
     pub fn step(&mut self, world: &mut World) -> u64 {
-        if let Some(ahead) = self.ahead.take() {
+        if let Some(Ahead {
+            from,
+            world: next,
+            digest,
+        }) = self.ahead.take()
+        {
             world.state_words(&mut self.now);
-            self.spare_words = ahead.from;
-            if ahead.world.same_scene(world) && self.now == self.spare_words {
+            let unchanged = next.same_scene(world) && self.now == from;
+            self.spare_words = from;
+            if unchanged {
                 self.hits += 1;
                 self.backoff = 0;
-                self.spare = Some(std::mem::replace(world, ahead.world));
-                return ahead.digest;
+                self.spare = Some(std::mem::replace(world, next));
+                return digest;
             }
             self.misses += 1;
             self.backoff = (self.backoff * 2 + 1).min(MAX_PAUSE);
             self.pause = self.backoff;
-            self.spare = Some(ahead.world);
+            self.spare = Some(next);
         } else {
             self.pause = self.pause.saturating_sub(1);
         }
