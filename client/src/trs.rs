@@ -315,17 +315,42 @@ pub fn youbot_drive(
     h.previous_forw_back_vel = f;
     h.previous_left_right_vel = l;
     h.previous_rot_vel = r;
-    simx.pause_communication(true);
     let targets = [-f - l + r, -f + l + r, -f - l - r, -f + l - r];
+    send_wheel_targets(simx, &h, targets, "youbot_drive")?;
+    Ok(h)
+}
+
+/// Stop the base outright: the four wheel targets set to zero in one
+/// paused batch, without `youbot_drive`'s ramp (which lowers a turn of
+/// 4 wheel rad/s by only 0.2 per call, so one `youbot_drive(0, 0, 0)`
+/// leaves the robot moving for whoever steps the world next). For the end
+/// of a program; the returned handles ramp from rest.
+pub fn youbot_stop(simx: &mut Simx, mut h: YoubotHandles) -> Result<YoubotHandles> {
+    h.previous_forw_back_vel = 0.0;
+    h.previous_left_right_vel = 0.0;
+    h.previous_rot_vel = 0.0;
+    send_wheel_targets(simx, &h, [0.0; 4], "youbot_stop")?;
+    Ok(h)
+}
+
+/// The four wheel target velocities (rad/s, TRS order) as oneshots in one
+/// paused batch; errors are named `caller`.
+fn send_wheel_targets(
+    simx: &mut Simx,
+    h: &YoubotHandles,
+    targets: [f64; 4],
+    caller: &str,
+) -> Result<()> {
+    simx.pause_communication(true);
     let mut codes = [ReturnCode::OK; 4];
     for k in 0..4 {
         codes[k] = simx.set_joint_target_velocity(h.wheel_joints[k], targets[k], OpMode::Oneshot);
     }
-    vrchk(simx.pause_communication(false), false, "youbot_drive")?;
+    vrchk(simx.pause_communication(false), false, caller)?;
     for c in codes {
-        vrchk(c, true, "youbot_drive")?;
+        vrchk(c, true, caller)?;
     }
-    Ok(h)
+    Ok(())
 }
 
 /// The scaled, clamped and ramped wheel-unit values `(f, l, r)` youbot_drive would send.

@@ -31,6 +31,44 @@ fn thesis_room_end_to_end() {
     assert_ne!(out.map.digest(), other.map.digest());
 }
 
+/// An exploration that ends mid-turn leaves its robot at rest: a client
+/// that steps the world on after it sees the youBot where it was, once the
+/// wheels' deceleration (one or two steps) is over.
+#[test]
+fn an_ended_exploration_leaves_its_robot_at_rest() {
+    let server = spawn_server("thesis_room");
+    {
+        let mut simx = connect(&server, "explore");
+        let mut cfg = ExploreConfig::thesis("youBot", 1);
+        cfg.max_sim_time = 20.0;
+        let out = explore(&mut simx, &cfg).expect("exploration runs");
+        let last = out.trajectory.last().expect("a trajectory");
+        let before = &out.trajectory[out.trajectory.len() - 2];
+        assert_ne!(
+            (last.x, last.y, last.yaw),
+            (before.x, before.y, before.yaw),
+            "the robot moves at the end, or this test shows nothing"
+        );
+    }
+    let mut c = connect(&server, "after");
+    assert_eq!(c.synchronous(true), ReturnCode::OK);
+    let (_, center) = c.get_object_handle("youBot_center", OpMode::OneshotWait);
+    let pose = |c: &mut simx_client::Simx| {
+        let (_, p) = c.get_object_position(center, -1, OpMode::OneshotWait);
+        let (_, e) = c.get_object_orientation(center, -1, OpMode::OneshotWait);
+        (p, e)
+    };
+    let settle = |steps: usize, c: &mut simx_client::Simx| {
+        for _ in 0..steps {
+            assert_eq!(c.synchronous_trigger(), ReturnCode::OK);
+        }
+    };
+    settle(3, &mut c);
+    let stopped = pose(&mut c);
+    settle(20, &mut c);
+    assert_eq!(pose(&mut c), stopped, "the robot still moves");
+}
+
 /// Two explorers on their own estimates share them as pose signals, and
 /// with the simulator's pose they share nothing.
 #[test]

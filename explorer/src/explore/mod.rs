@@ -39,7 +39,7 @@ use std::time::Instant;
 
 use rand_chacha::rand_core::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use simx_client::trs::{start_youbot_with_hokuyo, vrchk, youbot_drive, YoubotHandles};
+use simx_client::trs::{start_youbot_with_hokuyo, vrchk, youbot_drive, youbot_stop, YoubotHandles};
 use simx_client::{ClientError, OpMode, Simx};
 use simx_geometry::{dist, Vec2};
 
@@ -362,7 +362,7 @@ impl<'a> Explorer<'a> {
     /// Stop the robot, read the world's digest and contacts, and report.
     fn finish(mut self, finished: FinishReason) -> Exploration {
         let handles = std::mem::take(&mut self.handles);
-        let _ = youbot_drive(self.simx, handles, 0.0, 0.0, 0.0);
+        let _ = youbot_stop(self.simx, handles);
         let (_, _, world_digest) = self.simx.get_digest(OpMode::OneshotWait);
         let collisions = self.simx.get_collision_count(self.robot).1;
         let sim_time_s = self.sim_time();

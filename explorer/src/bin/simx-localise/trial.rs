@@ -12,7 +12,7 @@ use anyhow::Context;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use simx_client::trs::{
-    start_youbot_with_hokuyo, vrchk, youbot_drive, youbot_hokuyo, YoubotHandles,
+    start_youbot_with_hokuyo, vrchk, youbot_drive, youbot_hokuyo, youbot_stop, YoubotHandles,
 };
 use simx_client::{OpMode, ReturnCode, Simx};
 use simx_estimation::kinematics::{Mecanum, WheelEncoders};
@@ -148,7 +148,7 @@ fn localise(simx: &mut Simx, setup: &Setup<'_>, robot: &str, seed: u64) -> anyho
         clock.observe(t, is_converged(error_m, error_deg));
         last = (estimate, error_m, error_deg);
     }
-    let _ = youbot_drive(simx, handles, 0.0, 0.0, 0.0);
+    let _ = youbot_stop(simx, handles);
     let (rc, collisions) = simx.get_collision_count(body);
     vrchk(rc, false, "simxGetCollisionCount")?;
     let (estimate, error_m, error_deg) = last;
