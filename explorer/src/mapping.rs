@@ -191,26 +191,20 @@ pub fn polygon_spans(
 /// vertices lying exactly on a centre line.
 fn row_crossings(spec: &GridSpec, poly: &[Vec2]) -> (RowCrossings, Vec<(i64, f64, f64)>) {
     let n = poly.len();
-    let res = spec.resolution;
-    let row_of = |y: f64| (y - spec.origin[1]) * res - 0.5;
-    // The rows' centre lines, each computed once.
-    let row_ys: Vec<f64> = (0..spec.rows)
-        .map(|row| spec.origin[1] + (row as f64 + 0.5) / res)
-        .collect();
-    let last_row = spec.rows as i64 - 1;
+    let row_y = |row: i64| row_centre_y(spec, row);
+    let bands = vertex_bands(spec, poly);
     let mut crossings: Vec<(i64, f64)> = Vec::with_capacity(n);
     let mut on_line: Vec<(i64, f64, f64)> = Vec::new();
     for (i, &a) in poly.iter().enumerate() {
-        let b = if i + 1 < n { poly[i + 1] } else { poly[0] };
-        let (lo, hi) = if a[1] < b[1] { (a, b) } else { (b, a) };
-        // Candidate rows: those whose centre may lie in [lo, hi], widened by
-        // far more than the rounding of `row_of` and `row_ys`; the exact
-        // tests below decide.
-        let (rl, rh) = (row_of(lo[1]), row_of(hi[1]));
-        let k0 = (ceil(rl - rounding_margin(rl)) as i64).max(0);
-        let k1 = (floor(rh + rounding_margin(rh)) as i64).min(last_row);
+        let j = if i + 1 < n { i + 1 } else { 0 };
+        let b = poly[j];
+        let (lo, hi, k0, k1) = if a[1] < b[1] {
+            (a, b, bands[i].0, bands[j].1)
+        } else {
+            (b, a, bands[j].0, bands[i].1)
+        };
         for row in k0..=k1 {
-            let y = row_ys[row as usize];
+            let y = row_y(row);
             if a[1] == y && b[1] == y {
                 on_line.push((row, a[0].min(b[0]), a[0].max(b[0])));
             } else if y >= lo[1] && y < hi[1] {
@@ -221,6 +215,39 @@ fn row_crossings(spec: &GridSpec, poly: &[Vec2]) -> (RowCrossings, Vec<(i64, f64
         }
     }
     (RowCrossings::group(&crossings), on_line)
+}
+
+/// The y of row `row`'s centre line, metres.
+#[inline]
+fn row_centre_y(spec: &GridSpec, row: i64) -> f64 {
+    spec.origin[1] + (row as f64 + 0.5) / spec.resolution
+}
+
+/// For each vertex at row coordinate `r`, the first row whose centre line
+/// may pass at or above it (for the lower end of an edge) and the last
+/// that may pass at or below it (for the upper end). Computed once per
+/// vertex rather than once per edge end, as most edges of a scan's fan are
+/// a few centimetres long and cross no centre line at all.
+///
+/// Only rows within rounding error `ε` of `[r_lo, r_hi]` can pass the exact
+/// tests of [`row_crossings`], and the margin `m` is far larger than `ε`, so
+/// truncating casts can stand in for `ceil` and `floor`: the first row,
+/// `trunc(r − m + 1)`, lies below `r − m + 1` and so at or below every
+/// integer from `r − ε` up; the last, `trunc(r + m)`, is `floor(r + m)` at
+/// or above zero and above it below zero. An edge between two vertices
+/// with no row centre within `m` gets an empty range, as with `ceil` and `floor`.
+fn vertex_bands(spec: &GridSpec, poly: &[Vec2]) -> Vec<(i64, i64)> {
+    let res = spec.resolution;
+    let last_row = spec.rows as i64 - 1;
+    poly.iter()
+        .map(|v| {
+            let r = (v[1] - spec.origin[1]) * res - 0.5;
+            let margin = rounding_margin(r);
+            let first = ((r - margin + 1.0) as i64).max(0);
+            let last = ((r + margin) as i64).min(last_row);
+            (first, last)
+        })
+        .collect()
 }
 
 /// A bound, in rows, far above the rounding error of a row coordinate
@@ -399,6 +426,32 @@ mod tests {
                 for col in 0..spec.cols {
                     let p = spec.cell_center(col, row);
                     proptest::prop_assert_eq!(got.contains(&(col, row)), inside(&poly, p), "cell {:?}", (col, row));
+                }
+            }
+        }
+    }
+
+    proptest::proptest! {
+        /// Every row whose centre line lies between an edge's ends, where
+        /// the exact tests may accept it, is in the edge's candidate range,
+        /// for ends on, a hair off and between centre lines.
+        #[test]
+        fn candidate_rows_hold_every_row_between_an_edges_ends(
+            rows in [0i64..42, 0i64..42],
+            offsets in [0usize..9, 0usize..9],
+            origin_y in -3.0..3.0f64,
+        ) {
+            let spec = GridSpec::new([-2.0, origin_y], 4.0, 4.0, 10.0);
+            let off = [0.0, 1e-15, -1e-15, 1e-12, -1e-12, 1e-7, -1e-7, 0.03, 0.5];
+            let y = |k: usize| row_centre_y(&spec, rows[k]) + off[offsets[k]];
+            let poly = [[0.0, y(0)], [0.5, y(1)]];
+            let bands = vertex_bands(&spec, &poly);
+            let (lo, hi) = if poly[0][1] < poly[1][1] { (0, 1) } else { (1, 0) };
+            let (first, last) = (bands[lo].0, bands[hi].1);
+            for row in 0..spec.rows as i64 {
+                let c = row_centre_y(&spec, row);
+                if poly[lo][1] <= c && c <= poly[hi][1] {
+                    proptest::prop_assert!(first <= row && row <= last, "row {row} outside {first}..={last}");
                 }
             }
         }
