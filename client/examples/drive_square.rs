@@ -16,7 +16,9 @@ use std::f64::consts::FRAC_PI_2;
 use std::io::Write;
 use std::time::Duration;
 
-use simx_client::trs::{cleanup_vrep, vrchk, youbot_drive, youbot_hokuyo, YoubotHandles};
+use simx_client::trs::{
+    cleanup_vrep, vrchk, youbot_drive, youbot_hokuyo, youbot_stop, YoubotHandles,
+};
 use simx_client::{angdiff, OpMode, Simx};
 
 mod common;
@@ -109,7 +111,7 @@ pub fn run(addr: &str, out: &mut dyn Write) -> Result<SquareRun, Box<dyn std::er
         "square done in {} steps: from ({:.3}, {:.3}) back to ({:.3}, {:.3}); {} laser hits",
         report.steps, report.start[0], report.start[1], report.end[0], report.end[1], report.hits
     )?;
-    let _ = youbot_drive(&mut simx, h, 0.0, 0.0, 0.0);
+    let _ = youbot_stop(&mut simx, h);
     cleanup_vrep(&mut simx);
     Ok(report)
 }

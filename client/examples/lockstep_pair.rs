@@ -15,7 +15,7 @@ use std::io::Write;
 use std::sync::Barrier;
 use std::time::Duration;
 
-use simx_client::trs::{vrchk, youbot_drive, youbot_init};
+use simx_client::trs::{vrchk, youbot_drive, youbot_init, youbot_stop};
 use simx_client::{OpMode, Simx};
 
 mod common;
@@ -105,7 +105,7 @@ fn client(
     }
     let (_, p) = simx.get_object_position(h.reference, -1, OpMode::OneshotWait);
     lines.push(format!("ended at ({:.3}, {:.3})", p[0], p[1]));
-    let _ = youbot_drive(&mut simx, h, 0.0, 0.0, 0.0);
+    let _ = youbot_stop(&mut simx, h);
     vrchk(simx.synchronous(false), false, "simxSynchronous")?;
     simx.finish();
     Ok((trace, lines))

@@ -10,7 +10,7 @@
 use std::io::Write;
 use std::time::{Duration, Instant};
 
-use simx_client::trs::{cleanup_vrep, vrchk, youbot_drive, youbot_hokuyo};
+use simx_client::trs::{cleanup_vrep, vrchk, youbot_drive, youbot_hokuyo, youbot_stop};
 use simx_client::{OpMode, Simx};
 
 mod common;
@@ -88,7 +88,7 @@ pub fn run(
         report.end[0],
         report.end[1]
     )?;
-    let _ = youbot_drive(&mut simx, h, 0.0, 0.0, 0.0);
+    let _ = youbot_stop(&mut simx, h);
     cleanup_vrep(&mut simx);
     Ok(report)
 }

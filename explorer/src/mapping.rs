@@ -94,6 +94,20 @@ impl OccupancyGrid {
         });
     }
 
+    /// [`OccupancyGrid::fill_polygon_free`], except that every cell inside
+    /// takes its value in `floor` (a grid of the same spec, cell for cell)
+    /// instead of `Free`: one copy per run of cells, for a free fill that
+    /// leaves some cells as they must stay.
+    pub fn fill_polygon_from(&mut self, poly: &[Vec2], floor: &[Cell]) {
+        assert_eq!(floor.len(), self.cells.len(), "a floor of the grid's size");
+        let spec = self.spec;
+        polygon_spans(&spec, poly, |row, cols| {
+            let start = spec.index(0, row);
+            let run = start + cols.start..start + cols.end;
+            self.cells[run.clone()].copy_from_slice(&floor[run]);
+        });
+    }
+
     /// `inflate(map, radius)`: a copy with occupied cells dilated by the
     /// disk of `R = ceil(radius · resolution)` cells, `dx² + dy² ≤ (R + 0.75)²`.
     pub fn inflated(&self, radius: f64) -> OccupancyGrid {
@@ -229,13 +243,16 @@ fn row_centre_y(spec: &GridSpec, row: i64) -> f64 {
 /// vertex rather than once per edge end, as most edges of a scan's fan are
 /// a few centimetres long and cross no centre line at all.
 ///
-/// Only rows within rounding error `ε` of `[r_lo, r_hi]` can pass the exact
-/// tests of [`row_crossings`], and the margin `m` is far larger than `ε`, so
-/// truncating casts can stand in for `ceil` and `floor`: the first row,
-/// `trunc(r − m + 1)`, lies below `r − m + 1` and so at or below every
-/// integer from `r − ε` up; the last, `trunc(r + m)`, is `floor(r + m)` at
-/// or above zero and above it below zero. An edge between two vertices
-/// with no row centre within `m` gets an empty range, as with `ceil` and `floor`.
+/// Only rows whose centre lies between an edge's ends can pass the exact
+/// tests of [`row_crossings`], so any range that holds them gives the same
+/// crossings. The range is widened by a margin `m` far above the rounding
+/// of `r`, and truncating casts stand in for `ceil` and `floor`:
+/// - first, `trunc(r − m + 1)`: the first integer above `r − m` when
+///   `r − m ≥ −1` (up to rounding, which is far below `m`), and clamped to
+///   row 0 otherwise, so no row from `r` down to within `m` is left out;
+/// - last, `trunc(r + m)`: `floor(r + m)` at or above zero, and no less
+///   below zero, where it can add row 0 to an edge just below that row,
+///   which the exact tests then reject.
 fn vertex_bands(spec: &GridSpec, poly: &[Vec2]) -> Vec<(i64, i64)> {
     let res = spec.resolution;
     let last_row = spec.rows as i64 - 1;
@@ -434,15 +451,16 @@ mod tests {
     proptest::proptest! {
         /// Every row whose centre line lies between an edge's ends, where
         /// the exact tests may accept it, is in the edge's candidate range,
-        /// for ends on, a hair off and between centre lines.
+        /// for ends on, a hair off and between centre lines, inside the
+        /// grid and below or above it.
         #[test]
         fn candidate_rows_hold_every_row_between_an_edges_ends(
-            rows in [0i64..42, 0i64..42],
-            offsets in [0usize..9, 0usize..9],
+            rows in [-50i64..50, -50i64..50],
+            offsets in [0usize..12, 0usize..12],
             origin_y in -3.0..3.0f64,
         ) {
             let spec = GridSpec::new([-2.0, origin_y], 4.0, 4.0, 10.0);
-            let off = [0.0, 1e-15, -1e-15, 1e-12, -1e-12, 1e-7, -1e-7, 0.03, 0.5];
+            let off = [0.0, 1e-15, -1e-15, 1e-12, -1e-12, 1e-7, -1e-7, 0.03, 0.5, -0.37, 3.0, -3.0];
             let y = |k: usize| row_centre_y(&spec, rows[k]) + off[offsets[k]];
             let poly = [[0.0, y(0)], [0.5, y(1)]];
             let bands = vertex_bands(&spec, &poly);

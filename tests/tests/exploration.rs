@@ -44,18 +44,27 @@ fn an_ended_exploration_leaves_its_robot_at_rest() {
         let out = explore(&mut simx, &cfg).expect("exploration runs");
         let last = out.trajectory.last().expect("a trajectory");
         let before = &out.trajectory[out.trajectory.len() - 2];
-        assert_ne!(
-            (last.x, last.y, last.yaw),
-            (before.x, before.y, before.yaw),
-            "the robot moves at the end, or this test shows nothing"
+        // One ramped youbot_drive(0, 0, 0) would already stop wheels at
+        // or under its ramp's step (0.2 turning, 0.6 driving, in wheel
+        // rad/s): faster than that in the last 50 ms step, or this test
+        // shows nothing. Wheel radius 0.05 m, a + b = 0.3865 m.
+        let turn_step = 0.05 * 0.2 / 0.3865 * 0.05;
+        let drive_step = 0.05 * 0.6 * 0.05 * std::f64::consts::SQRT_2;
+        let turned = libm::remainder(last.yaw - before.yaw, std::f64::consts::TAU).abs();
+        let driven = libm::hypot(last.x - before.x, last.y - before.y);
+        assert!(
+            turned > turn_step || driven > drive_step,
+            "the robot ends at rest or nearly: turned {turned} rad, drove {driven} m"
         );
     }
     let mut c = connect(&server, "after");
     assert_eq!(c.synchronous(true), ReturnCode::OK);
-    let (_, center) = c.get_object_handle("youBot_center", OpMode::OneshotWait);
+    let (rc, center) = c.get_object_handle("youBot_center", OpMode::OneshotWait);
+    assert_eq!(rc, ReturnCode::OK);
     let pose = |c: &mut simx_client::Simx| {
-        let (_, p) = c.get_object_position(center, -1, OpMode::OneshotWait);
-        let (_, e) = c.get_object_orientation(center, -1, OpMode::OneshotWait);
+        let (rc_p, p) = c.get_object_position(center, -1, OpMode::OneshotWait);
+        let (rc_e, e) = c.get_object_orientation(center, -1, OpMode::OneshotWait);
+        assert_eq!((rc_p, rc_e), (ReturnCode::OK, ReturnCode::OK));
         (p, e)
     };
     let settle = |steps: usize, c: &mut simx_client::Simx| {

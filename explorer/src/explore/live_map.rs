@@ -106,13 +106,14 @@ impl LiveMap {
         self.grid
     }
 
-    /// The thesis's map update: free inside the polygon, then the hits
-    /// occupied (and the remembered ones again, unless `keep_hits` is off).
+    /// The thesis's map update: free inside the polygon (remembered hits
+    /// kept occupied, unless `keep_hits` is off), then the hits occupied.
     fn apply(&mut self, scan: &PendingScan) {
         self.mapped += 1;
-        self.grid.fill_polygon_free(&scan.polygon);
         if self.keep_hits {
-            self.memory.restore(&mut self.grid);
+            self.memory.fill_free(&mut self.grid, &scan.polygon);
+        } else {
+            self.grid.fill_polygon_free(&scan.polygon);
         }
         for &q in &scan.hits {
             if self.keep_hits {

@@ -195,13 +195,20 @@ impl<'a> Explorer<'a> {
     }
 
     /// Tick until the loop ends, telling `observer` of every step; then
-    /// stop the robot and report.
+    /// stop the robot and report. On an error the robot is stopped too, if
+    /// the server can still be told.
     pub fn run(mut self, observer: &mut dyn Observer) -> Result<Exploration> {
         let finished = loop {
-            if let Some(reason) = self.tick()? {
-                break reason;
+            match self.tick() {
+                Ok(Some(reason)) => break reason,
+                Ok(None) => observer.step(&self.view()),
+                Err(e) => {
+                    // Leave the robot at rest for whoever steps the world on.
+                    let handles = std::mem::take(&mut self.handles);
+                    let _ = youbot_stop(self.simx, handles);
+                    return Err(e);
+                }
             }
-            observer.step(&self.view());
         };
         observer.finished();
         Ok(self.finish(finished))

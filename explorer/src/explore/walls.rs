@@ -14,11 +14,11 @@ use simx_geometry::Vec2;
 
 use crate::mapping::{Cell, OccupancyGrid};
 
-/// The cells laser hits have marked, in the order first hit.
+/// The cells laser hits have marked, as the value a free fill leaves in
+/// each cell: `Occupied` where a hit was, `Free` elsewhere.
 #[derive(Debug, Clone, Default)]
 pub(super) struct HitMemory {
-    marked: Vec<bool>,
-    cells: Vec<(usize, usize)>,
+    floor: Vec<Cell>,
 }
 
 impl HitMemory {
@@ -28,20 +28,21 @@ impl HitMemory {
             return;
         };
         map.set_cell(c, r, Cell::Occupied);
-        if self.marked.is_empty() {
-            self.marked = vec![false; map.spec.len()];
+        if self.floor.is_empty() {
+            self.floor = vec![Cell::Free; map.spec.len()];
         }
-        let i = map.spec.index(c, r);
-        if !self.marked[i] {
-            self.marked[i] = true;
-            self.cells.push((c, r));
-        }
+        self.floor[map.spec.index(c, r)] = Cell::Occupied;
     }
 
-    /// Mark every remembered hit occupied again in `map` (after a fill).
-    pub fn restore(&self, map: &mut OccupancyGrid) {
-        for &(c, r) in &self.cells {
-            map.set_cell(c, r, Cell::Occupied);
+    /// The thesis's free fill of `poly` in `map`, remembered hits kept
+    /// occupied. Remembered cells are occupied in `map` from their first
+    /// hit on and no fill frees them, so this is a free fill followed by
+    /// marking every remembered hit again, at the cost of the fill alone.
+    pub fn fill_free(&self, map: &mut OccupancyGrid, poly: &[Vec2]) {
+        if self.floor.is_empty() {
+            map.fill_polygon_free(poly);
+        } else {
+            map.fill_polygon_from(poly, &self.floor);
         }
     }
 }
@@ -56,13 +57,61 @@ mod tests {
     fn remembered_hits_survive_a_free_fill() {
         let mut map = OccupancyGrid::new(GridSpec::new([0.0, 0.0], 2.0, 2.0, 10.0));
         let mut hits = HitMemory::default();
+        let square = [[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.0, 2.0]];
+        hits.fill_free(&mut map, &square);
+        assert_eq!(
+            map.counts(),
+            (0, 400, 0),
+            "with no hit yet, a plain free fill"
+        );
         hits.mark(&mut map, [1.05, 1.05]);
         hits.mark(&mut map, [1.05, 1.05]);
         hits.mark(&mut map, [9.0, 9.0]); // off the map: ignored
-        map.fill_polygon_free(&[[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.0, 2.0]]);
-        assert_eq!(map.check([1.05, 1.05]), Some(Cell::Free));
-        hits.restore(&mut map);
+        hits.fill_free(&mut map, &square);
         assert_eq!(map.check([1.05, 1.05]), Some(Cell::Occupied));
-        assert_eq!(map.counts().2, 1, "one cell remembered once");
+        assert_eq!(map.counts(), (0, 399, 1), "one cell remembered once");
+    }
+
+    proptest::proptest! {
+        /// Filling from the memory equals the thesis's free fill followed
+        /// by marking every remembered hit again, for any hits and scans.
+        #[test]
+        fn filling_from_the_memory_is_a_free_fill_then_the_hits_again(
+            scans in proptest::collection::vec(
+                (
+                    [0.2..3.8f64, 0.2..3.8f64],
+                    proptest::collection::vec(0.1..3.0f64, 3..24),
+                    proptest::collection::vec([0.0..4.0f64, 0.0..4.0f64], 0..30),
+                ),
+                1..6,
+            ),
+        ) {
+            let spec = GridSpec::new([0.0, 0.0], 4.0, 4.0, 10.0);
+            let (mut fast, mut plain) = (OccupancyGrid::new(spec), OccupancyGrid::new(spec));
+            let mut memory = HitMemory::default();
+            let mut remembered = Vec::new();
+            for (centre, radii, scan_hits) in scans {
+                let n = radii.len();
+                let poly: Vec<Vec2> = radii
+                    .iter()
+                    .enumerate()
+                    .map(|(k, r)| {
+                        let (s, c) = libm::sincos(std::f64::consts::TAU * k as f64 / n as f64);
+                        [centre[0] + r * c, centre[1] + r * s]
+                    })
+                    .collect();
+                memory.fill_free(&mut fast, &poly);
+                plain.fill_polygon_free(&poly);
+                for &q in &remembered {
+                    plain.set(q, Cell::Occupied);
+                }
+                for q in scan_hits {
+                    memory.mark(&mut fast, q);
+                    plain.set(q, Cell::Occupied);
+                    remembered.push(q);
+                }
+                proptest::prop_assert_eq!(fast.digest(), plain.digest());
+            }
+        }
     }
 }
