@@ -161,6 +161,10 @@ fn help_lists_the_scenes_and_bad_arguments_exit_2() {
     for (scene, _) in simx_scenes::BUILTIN_SCENES {
         assert!(help.contains(scene), "{scene} is not listed:\n{help}");
     }
+    for family in simx_scenes::generate::FAMILIES {
+        let name = format!("gen:{}:SEED", family.name());
+        assert!(help.contains(&name), "{name} is not listed:\n{help}");
+    }
     for bad in [
         &["--frobnicate"][..],
         &["--robots", "0"],

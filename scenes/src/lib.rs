@@ -115,6 +115,17 @@ pub fn builtin_names() -> String {
         .join(", ")
 }
 
+/// The help text's scene list: the shipped names, then the generated
+/// families and how to write one out for editing.
+pub fn scenes_help() -> String {
+    format!(
+        "Built-in scenes: {}.\nGenerated scenes: {} (`simx-scene gen FAMILY SEED > my.toml` \
+         writes one out to edit).",
+        builtin_names(),
+        generate::family_names()
+    )
+}
+
 /// A shipped scene by name, a generated one (`gen:office:7`, see
 /// [`generate`]), or else a scene file by path.
 pub fn load(name_or_path: &str) -> Result<Scene, SceneError> {

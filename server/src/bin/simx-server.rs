@@ -14,7 +14,7 @@ use simx_server::{Pacing, ServerConfig, SyncRule};
 #[derive(Debug, Parser)]
 #[command(name = "simx-server", about = ABOUT, after_help = AFTER_HELP)]
 struct Args {
-    /// Built-in scene or TOML scene file.
+    /// Built-in scene, generated scene (gen:FAMILY:SEED) or TOML scene file.
     #[arg(long, value_name = "NAME|FILE", default_value = simx_scenes::DEFAULT_SCENE)]
     scene: String,
     /// TCP port of the native simx protocol, 0 for any free one.
@@ -159,10 +159,8 @@ fn main() {
 /// The command line, or an exit: 0 after `--help`, 2 with one line on
 /// stderr for anything clap refuses.
 fn parse_args() -> Args {
-    let command = Args::command().after_help(format!(
-        "{AFTER_HELP}\nBuilt-in scenes: {}.",
-        simx_scenes::builtin_names()
-    ));
+    let command =
+        Args::command().after_help(format!("{AFTER_HELP}\n{}", simx_scenes::scenes_help()));
     let parsed = command
         .try_get_matches()
         .and_then(|m| Args::from_arg_matches(&m));

@@ -17,7 +17,7 @@ pub struct Args {
     /// Use a running simx-server instead of an embedded one.
     #[arg(long, value_name = "ADDR:PORT")]
     pub connect: Option<String>,
-    /// Built-in scene or TOML scene file.
+    /// Built-in scene, generated scene (gen:FAMILY:SEED) or TOML scene file.
     #[arg(long, value_name = "NAME|FILE", default_value = simx_scenes::DEFAULT_SCENE)]
     pub scene: String,
     /// The robot to drive [default: the scene's first].
@@ -99,8 +99,8 @@ pub struct Args {
 fn after_help() -> String {
     format!(
         "Exit codes: 0 the exploration ended by its own rule, 3 --max-sim-time ran out, \
-         2 any error (bad arguments, unknown robot, lost server).\n\nBuilt-in scenes: {}.",
-        simx_scenes::builtin_names()
+         2 any error (bad arguments, unknown robot, lost server).\n\n{}",
+        simx_scenes::scenes_help()
     )
 }
 

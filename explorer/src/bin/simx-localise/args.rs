@@ -59,8 +59,8 @@ fn after_help() -> String {
         "Converged: position error < 0.1 m and heading error < 5° from some \
          simulated time to the end (the truth, simxGetObjectPosition and \
          simxGetObjectOrientation, only scores). Exit codes: 0 every start ran \
-         (converged or not), 2 any error.\n\nBuilt-in scenes: {}.",
-        simx_scenes::builtin_names()
+         (converged or not), 2 any error.\n\n{}",
+        simx_scenes::scenes_help()
     )
 }
 
