@@ -49,7 +49,7 @@ pub enum Bench {
 /// `--scene`.
 #[derive(Debug, Args)]
 pub struct SceneArg {
-    /// Built-in scene or TOML scene file.
+    /// Built-in scene, generated scene (gen:FAMILY:SEED) or TOML scene file.
     #[arg(long, value_name = "NAME|FILE", default_value = simx_scenes::DEFAULT_SCENE)]
     pub scene: String,
 }
